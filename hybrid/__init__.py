@@ -1,0 +1,67 @@
+"""Model, compose, check and simulate cooperating robots as hybrid automata.
+
+The model (``hybrid.model``) follows the thesis's ``H = <Q, V, E, f, Inv, Init>``;
+``lang`` reads the textual DSL into it. This package never imports ``lang`` or the CLI.
+"""
+
+from __future__ import annotations
+
+from hybrid.errors import (
+    AnalysisError,
+    DslError,
+    DslNameError,
+    DslSyntaxError,
+    DslTypeError,
+    HybridError,
+    ModelError,
+)
+from hybrid.model import (
+    Assign,
+    Automaton,
+    Channel,
+    Delivery,
+    Edge,
+    Flow,
+    Mode,
+    Network,
+    Property,
+    PropertyKind,
+    Receive,
+    Send,
+    Variable,
+    VarKind,
+)
+from hybrid.results import CheckResult, Status, Trace, TraceStep
+from hybrid.source import Span
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "AnalysisError",
+    "Assign",
+    "Automaton",
+    "Channel",
+    "CheckResult",
+    "Delivery",
+    "DslError",
+    "DslNameError",
+    "DslSyntaxError",
+    "DslTypeError",
+    "Edge",
+    "Flow",
+    "HybridError",
+    "Mode",
+    "ModelError",
+    "Network",
+    "Property",
+    "PropertyKind",
+    "Receive",
+    "Send",
+    "Span",
+    "Status",
+    "Trace",
+    "TraceStep",
+    "VarKind",
+    "Variable",
+    "__version__",
+]

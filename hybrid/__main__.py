@@ -1,0 +1,5 @@
+"""Run the CLI as ``python -m hybrid``."""
+
+from hybrid.cli import main
+
+main()

@@ -1,0 +1,154 @@
+"""Answers of the analyses as frozen values with ``to_json()``: verdicts, traces, reports.
+
+"Unknown" is a result with a reason, never an exception (z3's ``CheckSatResult`` and
+``reason_unknown()``). Exact rationals are written to JSON both as strings and floats.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+__all__ = [
+    "FORMAT_VERSION",
+    "CheckResult",
+    "Status",
+    "Trace",
+    "TraceStep",
+    "json_value",
+]
+
+#: Version of every JSON document the toolkit writes.
+FORMAT_VERSION = 1
+
+
+class Status(enum.Enum):
+    """The verdict on one property."""
+
+    HOLDS = "holds"
+    VIOLATED = "violated"
+    UNKNOWN = "unknown"
+
+
+def json_value(value: Any) -> Any:
+    """Turn a valuation entry into JSON: a Fraction becomes ``{"exact": "3/5", "float": 0.6}``."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, Fraction):
+        return {"exact": str(value), "float": float(value)}
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return value
+    if isinstance(value, Mapping):
+        return {str(k): json_value(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [json_value(v) for v in value]
+    return str(value)
+
+
+@dataclass(frozen=True, slots=True)
+class TraceStep:
+    """One state of a run and how it was entered.
+
+    ``mode`` maps each instance to its mode; ``valuation`` maps qualified variable names
+    to values (``Fraction``, ``float`` or ``bool``) on entering the state, or is empty when
+    the analysis tracks modes only; ``dwell`` is the time spent in the *previous* state
+    before the jump (``None`` for discrete analyses); ``edges`` are the component edges
+    of the jump as ``(instance, source, target)``; ``label`` the synchronisation label;
+    ``sent``/``received`` the messages as ``(channel, instance, value)``; ``channels``
+    the contents of each channel queue after the jump, when known.
+    """
+
+    mode: tuple[tuple[str, str], ...]
+    valuation: tuple[tuple[str, Any], ...] = ()
+    dwell: Fraction | float | None = None
+    edges: tuple[tuple[str, str, str], ...] = ()
+    label: str | None = None
+    sent: tuple[tuple[str, str, Any], ...] = ()
+    received: tuple[tuple[str, str, Any], ...] = ()
+    channels: tuple[tuple[str, tuple[Any, ...]], ...] = ()
+
+    @property
+    def mode_map(self) -> dict[str, str]:
+        return dict(self.mode)
+
+    @property
+    def values(self) -> dict[str, Any]:
+        return dict(self.valuation)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "mode": dict(self.mode),
+            "valuation": {k: json_value(v) for k, v in self.valuation},
+            "dwell": json_value(self.dwell),
+            "edges": [{"instance": i, "from": s, "to": t} for i, s, t in self.edges],
+            "label": self.label,
+            "sent": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.sent],
+            "received": [
+                {"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.received
+            ],
+            "channels": {c: json_value(list(q)) for c, q in self.channels},
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Trace:
+    """A run from an initial state: ``steps[0]`` is the initial state (no edges)."""
+
+    steps: tuple[TraceStep, ...]
+    #: "run" for a run of the hybrid semantics, "mode-path" for a path of the mode graph
+    #: (guards ignored; not a confirmed run).
+    kind: str = "run"
+
+    def to_json(self) -> dict[str, Any]:
+        return {"kind": self.kind, "steps": [s.to_json() for s in self.steps]}
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+
+@dataclass(frozen=True, slots=True)
+class CheckResult:
+    """The verdict on one property, with how it was reached and the evidence."""
+
+    name: str
+    property: str
+    status: Status
+    method: str
+    reason: str | None = None
+    trace: Trace | None = None
+    bound: int | None = None
+    complete: bool | None = None
+    encoding: str | None = None
+    expect: Status | None = None
+    line: int | None = None
+    seconds: float | None = None
+    details: tuple[tuple[str, Any], ...] = field(default=())
+
+    @property
+    def as_expected(self) -> bool:
+        """Whether the verdict matches the model's ``expect`` (``holds`` when none is given)."""
+        return self.status == (self.expect or Status.HOLDS)
+
+    def to_json(self) -> dict[str, Any]:
+        data: dict[str, Any] = {
+            "name": self.name,
+            "property": self.property,
+            "status": self.status.value,
+            "method": self.method,
+            "reason": self.reason,
+            "trace": self.trace.to_json() if self.trace is not None else None,
+            "bound": self.bound,
+            "complete": self.complete,
+            "encoding": self.encoding,
+            "expect": self.expect.value if self.expect is not None else None,
+            "line": self.line,
+            "seconds": self.seconds,
+        }
+        for key, value in self.details:
+            data[key] = json_value(value)
+        return data
