@@ -14,6 +14,7 @@ from hybrid.errors import (
     DslTypeError,
     HybridError,
     ModelError,
+    ParameterError,
 )
 from hybrid.model import (
     Assign,
@@ -53,6 +54,7 @@ __all__ = [
     "Mode",
     "ModelError",
     "Network",
+    "ParameterError",
     "Property",
     "PropertyKind",
     "Receive",

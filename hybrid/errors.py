@@ -6,7 +6,8 @@ Hierarchy::
     ├── DslError                 the text of a model is wrong
     │   ├── DslSyntaxError       (also SyntaxError) the parser rejected it
     │   ├── DslNameError         (also NameError) an unknown or duplicate name
-    │   └── DslTypeError         (also TypeError) a type or arity mismatch
+    │   ├── DslTypeError         (also TypeError) a type or arity mismatch
+    │   └── ParameterError       a ``--param K=V`` names no constant or has a bad value
     ├── ModelError               (also ValueError) a model value is inconsistent
     └── AnalysisError            an analysis cannot run on this model or input
 
@@ -28,6 +29,7 @@ __all__ = [
     "DslTypeError",
     "HybridError",
     "ModelError",
+    "ParameterError",
 ]
 
 
@@ -61,6 +63,10 @@ class DslNameError(DslError, NameError):
 
 class DslTypeError(DslError, TypeError):
     """An expression has the wrong type, or a template the wrong number of arguments."""
+
+
+class ParameterError(DslError):
+    """A parameter override names no constant of the model, or its value does not parse."""
 
 
 class ModelError(HybridError, ValueError):
