@@ -14,6 +14,7 @@ from typing import Any
 
 __all__ = [
     "FORMAT_VERSION",
+    "from_json_value",
     "CheckResult",
     "Status",
     "Trace",
@@ -48,6 +49,17 @@ def json_value(value: Any) -> Any:
     if isinstance(value, (tuple, list)):
         return [json_value(v) for v in value]
     return str(value)
+
+
+def from_json_value(value: Any) -> Any:
+    """Invert ``json_value``: ``{"exact": "3/5", ...}`` becomes ``Fraction(3, 5)``."""
+    if isinstance(value, dict):
+        if "exact" in value:
+            return Fraction(value["exact"])
+        return {k: from_json_value(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return tuple(from_json_value(v) for v in value)
+    return value
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,6 +106,22 @@ class TraceStep:
             "channels": {c: json_value(list(q)) for c, q in self.channels},
         }
 
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> TraceStep:
+        """Read a step written by ``to_json`` (exact values come back as ``Fraction``)."""
+        return cls(
+            mode=tuple((str(k), str(v)) for k, v in data["mode"].items()),
+            valuation=tuple((k, from_json_value(v)) for k, v in data.get("valuation", {}).items()),
+            dwell=from_json_value(data.get("dwell")),
+            edges=tuple((e["instance"], e["from"], e["to"]) for e in data.get("edges", ())),
+            label=data.get("label"),
+            sent=tuple((m["channel"], m["instance"], from_json_value(m["value"])) for m in data.get("sent", ())),
+            received=tuple(
+                (m["channel"], m["instance"], from_json_value(m["value"])) for m in data.get("received", ())
+            ),
+            channels=tuple((c, tuple(from_json_value(q))) for c, q in data.get("channels", {}).items()),
+        )
+
 
 @dataclass(frozen=True, slots=True)
 class Trace:
@@ -106,6 +134,11 @@ class Trace:
 
     def to_json(self) -> dict[str, Any]:
         return {"kind": self.kind, "steps": [s.to_json() for s in self.steps]}
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any]) -> Trace:
+        """Read a trace written by ``to_json``."""
+        return cls(tuple(TraceStep.from_json(s) for s in data["steps"]), kind=data.get("kind", "run"))
 
     def __len__(self) -> int:
         return len(self.steps)

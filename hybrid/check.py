@@ -1,0 +1,176 @@
+"""Run a network's properties through the analysis that fits each, and collect verdicts.
+
+Properties with a bound (``within K`` or ``--bound``) go to bounded model checking of
+the hybrid semantics (``hybrid.bmc``); the others to explicit exploration
+(``hybrid.explicit``): exact on discrete-only networks, and on the mode graph (guards
+ignored, said in every such result) when the network has continuous variables.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, replace
+from typing import Any
+
+from hybrid.errors import AnalysisError
+from hybrid.expr import pretty
+from hybrid.model import Network, Property, PropertyKind
+from hybrid.results import CheckResult, Status
+
+__all__ = [
+    "DEFAULT_BOUND",
+    "EXIT_INTERNAL",
+    "EXIT_MODEL_ERROR",
+    "EXIT_OK",
+    "EXIT_UNKNOWN",
+    "EXIT_USAGE",
+    "EXIT_VIOLATED",
+    "METHODS",
+    "CheckOptions",
+    "check_network",
+    "check_property",
+    "describe_property",
+    "exit_code",
+    "properties_to_check",
+]
+
+log = logging.getLogger(__name__)
+
+EXIT_OK = 0
+EXIT_VIOLATED = 10
+EXIT_UNKNOWN = 5
+EXIT_MODEL_ERROR = 3
+EXIT_USAGE = 2
+EXIT_INTERNAL = 1
+
+#: Bound used by ``--method bmc`` for a property declared without ``within``.
+DEFAULT_BOUND = 10
+METHODS = ("auto", "explicit", "mode-graph", "bmc")
+
+
+@dataclass(frozen=True, slots=True)
+class CheckOptions:
+    """How to check: the method, the bound override, and the limits of each analysis."""
+
+    method: str = "auto"
+    bound: int | None = None
+    timeout: float | None = None
+    rlimit: int | None = None
+    semantics: str = "thesis"
+    max_states: int | None = None
+    symmetry: str = "auto"
+    order: str = "bfs"
+
+
+def describe_property(prop: Property) -> str:
+    """Print a property as it is written after ``check NAME:``."""
+    text = prop.kind.value
+    if prop.predicate is not None:
+        text += " " + pretty(prop.predicate)
+    if prop.within is not None:
+        text += f" within {prop.within}"
+    return text
+
+
+def properties_to_check(network: Network) -> tuple[Property, ...]:
+    """Return the declared properties, plus deadlock freedom when none is declared unbounded."""
+    declared = network.properties
+    if any(p.kind is PropertyKind.DEADLOCK_FREE and p.within is None for p in declared):
+        return declared
+    names = {p.name for p in declared}
+    name = "deadlock_free"
+    while name in names:
+        name += "_"
+    return (*declared, Property(name, PropertyKind.DEADLOCK_FREE))
+
+
+def _uses_bmc(prop: Property, options: CheckOptions) -> bool:
+    if options.method == "bmc":
+        return True
+    if options.method in ("explicit", "mode-graph"):
+        return False
+    return prop.within is not None or options.bound is not None
+
+
+def check_property(network: Network, prop: Property, options: CheckOptions | None = None,
+                   progress: Callable[[Any], None] | None = None) -> CheckResult:
+    """Check one property with the analysis ``options`` selects; limits give ``unknown``."""
+    options = options or CheckOptions()
+    start = time.perf_counter()
+    text = describe_property(prop)
+    method = "bmc" if _uses_bmc(prop, options) else ("mode-graph" if options.method == "mode-graph" else "explicit")
+    try:
+        if method == "bmc":
+            from hybrid import bmc
+
+            bound = options.bound if options.bound is not None else prop.within
+            result = bmc.check_property(
+                network,
+                prop,
+                bound=DEFAULT_BOUND if bound is None else bound,
+                timeout=options.timeout,
+                rlimit=options.rlimit,
+                semantics=options.semantics,
+            )
+        else:
+            from hybrid import explicit
+
+            result = explicit.check_property(
+                network,
+                prop,
+                max_states=options.max_states,
+                timeout=options.timeout,
+                order=options.order,
+                symmetry=options.symmetry,
+                progress=progress,
+                mode_only=method == "mode-graph",
+            )
+    except AnalysisError as error:
+        log.info("property %s: %s", prop.name, error)
+        result = CheckResult(prop.name, text, Status.UNKNOWN, method, reason=str(error))
+    seconds = time.perf_counter() - start
+    return replace(
+        result,
+        name=prop.name,
+        property=text,
+        expect=prop.expect,
+        line=prop.span.line if prop.span is not None else None,
+        seconds=seconds,
+    )
+
+
+def check_network(
+    network: Network,
+    options: CheckOptions | None = None,
+    names: Iterable[str] | None = None,
+    progress: Callable[[Any], None] | None = None,
+) -> tuple[CheckResult, ...]:
+    """Check every property of ``network`` (or those in ``names``), in declaration order.
+
+    Raises
+    ------
+    AnalysisError
+        ``names`` mentions a property the network does not declare.
+    """
+    props = properties_to_check(network)
+    if names is not None:
+        wanted = list(names)
+        known = {p.name for p in props}
+        missing = [n for n in wanted if n not in known]
+        if missing:
+            msg = f"no property named {', '.join(map(repr, missing))}; the model declares {', '.join(sorted(known))}"
+            raise AnalysisError(msg)
+        props = tuple(p for p in props if p.name in wanted)
+    return tuple(check_property(network, p, options, progress) for p in props)
+
+
+def exit_code(results: Iterable[CheckResult]) -> int:
+    """Return 10 if a property is violated, else 5 if one is unknown, else 0."""
+    statuses = {r.status for r in results}
+    if Status.VIOLATED in statuses:
+        return EXIT_VIOLATED
+    if Status.UNKNOWN in statuses:
+        return EXIT_UNKNOWN
+    return EXIT_OK

@@ -1,0 +1,274 @@
+"""The ``hybrid`` command: ``compile``, ``check`` and ``simulate`` a model file.
+
+The only module that wires ``lang`` and the analyses together. A user mistake is
+printed to stderr as a rendered diagnostic and gives its exit code; a traceback means
+a bug of ours (exit 1). Exit codes: 0 every property holds, 10 one is violated,
+5 one is unknown, 3 the model has an error, 2 bad usage, 1 internal failure.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, NoReturn
+
+import click
+
+from hybrid.check import (
+    EXIT_INTERNAL,
+    EXIT_MODEL_ERROR,
+    EXIT_OK,
+    EXIT_USAGE,
+    METHODS,
+    CheckOptions,
+    check_network,
+    exit_code,
+)
+from hybrid.errors import DslError, HybridError, ParameterError
+from hybrid.model import Delivery, Network
+from hybrid.results import FORMAT_VERSION
+from hybrid.source import render_error
+
+__all__ = ["cli", "main"]
+
+
+class _Exit(Exception):
+    """Stop with an exit code after the message was printed."""
+
+    def __init__(self, code: int) -> None:
+        self.code = code
+
+
+def _fail(message: str, code: int) -> NoReturn:
+    click.echo(f"error: {message}", err=True)
+    raise _Exit(code)
+
+
+def _parse_params(values: Sequence[str]) -> dict[str, str]:
+    params: dict[str, str] = {}
+    for item in values:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            _fail(f"--param expects NAME=VALUE, got {item!r}", EXIT_USAGE)
+        params[name.strip()] = value.strip()
+    return params
+
+
+def _load(path: str, params: Sequence[str]) -> Network:
+    import lang
+
+    overrides = _parse_params(params)
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        _fail(f"cannot read {path}: {error.strerror or error}", EXIT_USAGE)
+    text = data.decode("utf-8", errors="replace")
+    try:
+        return lang.load(path, params=overrides)
+    except ParameterError as error:
+        click.echo(render_error(error, text), err=True)
+        raise _Exit(EXIT_USAGE) from None
+    except (DslError, HybridError) as error:
+        click.echo(render_error(error, text), err=True)
+        raise _Exit(EXIT_MODEL_ERROR) from None
+
+
+def _emit(text: str, out: str | None) -> None:
+    if out is None:
+        click.echo(text)
+    else:
+        Path(out).write_text(text + ("" if text.endswith("\n") else "\n"), encoding="utf-8")
+
+
+def _progress_printer(quiet: bool) -> Callable[[Any], None] | None:
+    if quiet or not sys.stderr.isatty():
+        return None
+
+    def show(info: Any) -> None:
+        text = info.describe() if hasattr(info, "describe") else str(info)
+        click.echo(f"\r{text}\033[K", err=True, nl=False)
+
+    return show
+
+
+PARAM = click.option("--param", "params", multiple=True, metavar="NAME=VALUE", help="Override a constant.")
+MODEL = click.argument("file", type=click.Path(dir_okay=False))
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="hybrid-robots")
+def cli() -> None:
+    """Model, compose, check and simulate cooperating robots as hybrid automata."""
+
+
+@cli.command("compile")
+@MODEL
+@PARAM
+@click.option("--full", is_flag=True, help="Build every product mode, not only the reachable ones.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
+@click.option("--dot", "dot_out", type=click.Path(dir_okay=False), help="Write Graphviz DOT of each automaton and the product.")
+@click.option("--out", type=click.Path(dir_okay=False), help="Write the report to a file instead of stdout.")
+def compile_command(file: str, params: tuple[str, ...], full: bool, fmt: str, dot_out: str | None, out: str | None) -> None:
+    """Compose the instances and report the product, its reachable modes and its sinks."""
+    from hybrid.compose import explore_modes, full_product
+    from hybrid.deadlock import analyse_mode_graph
+
+    network = _load(file, params)
+    graph = full_product(network) if full else explore_modes(network)
+    report = analyse_mode_graph(graph)
+    if dot_out is not None:
+        from hybrid.dot import network_dot
+
+        Path(dot_out).write_text(network_dot(network, graph, report), encoding="utf-8")
+    if fmt == "json":
+        data = report.to_json()
+        data["source"] = file
+        _emit(json.dumps(data, indent=2), out)
+        return
+    _emit(_render_compile(file, report), out)
+
+
+def _render_compile(file: str, report: Any) -> str:
+    from hybrid.report import render_table, render_trace
+
+    lines = [f"{file}: {len(report.instances)} instances"]
+    rows = [[n, t or "", f"{m} modes", f"{e} edges"] for n, t, m, e in report.instances]
+    lines.append(render_table(["instance", "template", "modes", "edges"], rows))
+    lines.append(
+        f"product: {report.modes_total} modes, {report.modes_reachable} reachable, "
+        f"{report.edges_reachable} edges (mode graph: guards ignored)"
+    )
+    if len(report.reachable_modes) <= 64:
+        lines.append("reachable: " + ", ".join(" ".join(m for _, m in named) for named in report.reachable_modes))
+    if not report.sinks and not report.terminal_sccs:
+        lines.append("sinks: none")
+    for sink in report.sinks:
+        lines.append(f"\nsink {' '.join(m for _, m in sink.modes[0])} ({', '.join(f'{i}={m}' for i, m in sink.modes[0])}):")
+        lines.append(render_trace(sink.path))
+    for component in report.terminal_sccs:
+        names = "; ".join(" ".join(m for _, m in named) for named in component.modes)
+        lines.append(f"\nterminal component {{{names}}}: no edge leaves it")
+        lines.append(render_trace(component.path))
+    return "\n".join(lines)
+
+
+@cli.command("check")
+@MODEL
+@PARAM
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "junit", "github"]), default="text", show_default=True)
+@click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True,
+              help="auto: bmc for bounded properties, explicit otherwise.")
+@click.option("--bound", type=click.IntRange(min=0), help="Jumps to explore (overrides `within K`).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds per property.")
+@click.option("--rlimit", type=click.IntRange(min=1), help="Z3 resource limit per query (deterministic).")
+@click.option("--delivery", type=click.Choice([d.value for d in Delivery]), help="Override every channel's delivery.")
+@click.option("--semantics", type=click.Choice(["thesis", "standard"]), default="thesis", show_default=True,
+              help="standard: a jump also needs the target invariant.")
+@click.option("--max-states", type=click.IntRange(min=1), help="Stop explicit exploration after this many states.")
+@click.option("--symmetry", type=click.Choice(["auto", "on", "off"]), default="auto", show_default=True)
+@click.option("--order", type=click.Choice(["bfs", "dfs"]), default="bfs", show_default=True)
+@click.option("--property", "names", multiple=True, metavar="NAME", help="Check only this property (repeatable).")
+@click.option("--trace-out", type=click.Path(dir_okay=False), help="Write the traces found as JSON (for simulate --replay).")
+@click.option("--out", type=click.Path(dir_okay=False), help="Write the report to a file instead of stdout.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress line on stderr.")
+def check_command(file: str, params: tuple[str, ...], fmt: str, method: str, bound: int | None,
+                  timeout: float | None, rlimit: int | None, delivery: str | None, semantics: str,
+                  max_states: int | None, symmetry: str, order: str, names: tuple[str, ...],
+                  trace_out: str | None, out: str | None, quiet: bool) -> None:
+    """Check every property declared in FILE, plus deadlock freedom of the mode graph."""
+    network = _load(file, params)
+    if delivery is not None:
+        network = network.with_delivery(Delivery(delivery))
+    options = CheckOptions(method=method, bound=bound, timeout=timeout, rlimit=rlimit, semantics=semantics,
+                           max_states=max_states, symmetry=symmetry, order=order)
+    start = time.perf_counter()
+    try:
+        results = check_network(network, options, names or None, progress=_progress_printer(quiet))
+    except HybridError as error:
+        click.echo(render_error(error), err=True)
+        raise _Exit(EXIT_USAGE) from None
+    if _progress_printer(quiet) is not None:
+        click.echo("\r\033[K", err=True, nl=False)
+    seconds = time.perf_counter() - start
+    if trace_out is not None:
+        traces = [{"name": r.name, "status": r.status.value, "trace": r.trace.to_json()}
+                  for r in results if r.trace is not None]
+        doc = {"format_version": FORMAT_VERSION, "source": file, "parameters": _parameters(network), "traces": traces}
+        Path(trace_out).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    if fmt == "json":
+        doc = {"format_version": FORMAT_VERSION, "source": file, "parameters": _parameters(network),
+               "seconds": seconds, "results": [r.to_json() for r in results]}
+        _emit(json.dumps(doc, indent=2), out)
+    elif fmt in ("junit", "github"):
+        from hybrid import ci_formats
+
+        text = ci_formats.junit(results, file, seconds) if fmt == "junit" else ci_formats.github(results, file)
+        _emit(text, out)
+    else:
+        from hybrid.report import render_results
+
+        _emit(render_results(results, file), out)
+    raise _Exit(exit_code(results))
+
+
+def _parameters(network: Network) -> dict[str, Any]:
+    from hybrid.results import json_value
+
+    return {name: json_value(value) for name, value in network.parameters}
+
+
+# --- simulate ---------------------------------------------------------------------------
+# The body of this command belongs to the simulation module's owner (hybrid/simulate.py).
+
+
+@cli.command("simulate")
+@MODEL
+@PARAM
+@click.option("--until", type=click.FloatRange(min=0), default=10.0, show_default=True, help="Model time to simulate.")
+@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
+@click.option("--out", type=click.Path(dir_okay=False), help="Write the output to a file instead of stdout.")
+def simulate_command(file: str, params: tuple[str, ...], until: float, fmt: str, out: str | None) -> None:
+    """Simulate the composed system with scipy's ODE solvers and exact event location."""
+    from hybrid import simulate
+
+    network = _load(file, params)
+    trajectory = simulate.simulate(network, until)
+    if fmt == "json":
+        _emit(json.dumps(trajectory.to_json(), indent=2), out)
+    elif fmt == "csv":
+        _emit(trajectory.to_csv(), out)
+    else:
+        _emit(str(trajectory), out)
+
+
+# --- end simulate -----------------------------------------------------------------------
+
+
+def main(argv: Sequence[str] | None = None) -> NoReturn:
+    """Run the CLI and exit with its code; an unexpected exception is an internal failure (1)."""
+    try:
+        cli.main(args=list(argv) if argv is not None else None, prog_name="hybrid", standalone_mode=False)
+        code = EXIT_OK
+    except _Exit as stop:
+        code = stop.code
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        code = EXIT_INTERNAL
+    except click.exceptions.ClickException as error:
+        error.show()
+        code = EXIT_USAGE if isinstance(error, click.UsageError) else error.exit_code or EXIT_USAGE
+    except click.exceptions.Exit as stop:
+        code = stop.exit_code
+    except KeyboardInterrupt:
+        click.echo("interrupted", err=True)
+        code = 130
+    except Exception as error:  # a bug of ours: say so, with the traceback for the report
+        import traceback
+
+        traceback.print_exc()
+        click.echo(f"internal error: {type(error).__name__}: {error}; please report it with the model", err=True)
+        code = EXIT_INTERNAL
+    sys.exit(code)

@@ -1,0 +1,118 @@
+"""Sinks and stuck components of the mode graph, each with a shortest path (thesis §4.6).
+
+A sink is a reachable product mode that no edge leaves (self loops do not count), as
+the LL mode of the box-carrying robots. Guards are not evaluated here: a path is a path
+of the mode graph, reported as ``Trace(kind="mode-path")``, not a confirmed run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from hybrid import graph as graphs
+from hybrid.compose import ModeGraph, ProductMode
+from hybrid.results import FORMAT_VERSION, Trace, TraceStep
+
+__all__ = ["ModeGraphReport", "Sink", "analyse_mode_graph", "mode_path"]
+
+
+@dataclass(frozen=True, slots=True)
+class Sink:
+    """A stuck place of the mode graph: one mode (a sink) or a terminal component."""
+
+    modes: tuple[tuple[tuple[str, str], ...], ...]
+    path: Trace
+
+    @property
+    def mode(self) -> dict[str, str]:
+        return dict(self.modes[0])
+
+    def to_json(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"mode": self.mode, "path": self.path.to_json()["steps"]}
+        if len(self.modes) > 1:
+            data["modes"] = [dict(m) for m in self.modes]
+        return data
+
+
+@dataclass(frozen=True, slots=True)
+class ModeGraphReport:
+    """What ``hybrid compile`` reports: product size, reachable part, sinks (guards ignored)."""
+
+    instances: tuple[tuple[str, str | None, int, int], ...]
+    modes_total: int
+    modes_reachable: int
+    edges_reachable: int
+    sinks: tuple[Sink, ...]
+    terminal_sccs: tuple[Sink, ...]
+    reachable_modes: tuple[tuple[tuple[str, str], ...], ...]
+    full: bool = False
+    engine: str = "compose"
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format_version": FORMAT_VERSION,
+            "instances": [
+                {"name": n, "template": t, "modes": m, "edges": e} for n, t, m, e in self.instances
+            ],
+            "product": {
+                "modes_total": self.modes_total,
+                "modes_reachable": self.modes_reachable,
+                "edges_reachable": self.edges_reachable,
+                "reachable": [dict(m) for m in self.reachable_modes],
+                "sinks": [s.to_json() for s in self.sinks],
+                "terminal_sccs": [s.to_json() for s in self.terminal_sccs],
+                "full": self.full,
+                "engine": self.engine,
+                "guards": "ignored",
+            },
+        }
+
+
+def _named(graph: ModeGraph, mode: ProductMode) -> tuple[tuple[str, str], ...]:
+    return tuple((a.name, m) for a, m in zip(graph.network.automata, mode))
+
+
+def mode_path(graph: ModeGraph, keys: list[int]) -> Trace:
+    """Turn edge keys of a path from the initial mode into a ``mode-path`` trace."""
+    steps = [TraceStep(mode=_named(graph, graph.modes[0]))]
+    for key in keys:
+        _, target, joint = graph.edges[key]
+        steps.append(
+            TraceStep(
+                mode=_named(graph, graph.modes[target]),
+                edges=joint.describe(graph.network),
+                label=joint.label,
+            )
+        )
+    return Trace(tuple(steps), kind="mode-path")
+
+
+def analyse_mode_graph(graph: ModeGraph) -> ModeGraphReport:
+    """Count the reachable part of ``graph`` and find its sinks and terminal components."""
+    g = graphs.to_networkx(graph)
+    reach = graphs.reachable(g)
+    order = sorted(reach)
+    parents = graphs.shortest_path_tree(g)
+    sinks = tuple(
+        Sink((_named(graph, graph.modes[n]),), mode_path(graph, graphs.path_to(parents, n)))
+        for n in graphs.sinks(g, order)
+    )
+    components = []
+    for component in graphs.terminal_sccs(g, reach):
+        entry = min(component, key=lambda n: (len(graphs.path_to(parents, n)), n))
+        members = (entry, *sorted(component - {entry}))
+        named = tuple(_named(graph, graph.modes[n]) for n in members)
+        components.append(Sink(named, mode_path(graph, graphs.path_to(parents, entry))))
+    edges = sum(1 for s, _, _ in graph.edges if s in reach)
+    network = graph.network
+    return ModeGraphReport(
+        instances=tuple((a.name, a.template, len(a.modes), len(a.edges)) for a in network.automata),
+        modes_total=graph.total,
+        modes_reachable=len(reach),
+        edges_reachable=edges,
+        sinks=sinks,
+        terminal_sccs=tuple(components),
+        reachable_modes=tuple(_named(graph, graph.modes[n]) for n in order),
+        full=graph.full,
+    )
