@@ -1,0 +1,9 @@
+"""Sphinx configuration: MyST Markdown pages and autodoc for the API reference."""
+
+project = "hybrid"
+author = "the hybrid developers"
+extensions = ["myst_parser", "sphinx.ext.autodoc", "sphinx.ext.napoleon"]
+source_suffix = {".md": "markdown"}
+myst_enable_extensions = ["deflist"]
+exclude_patterns = ["_build"]
+html_theme = "alabaster"
