@@ -1,0 +1,36 @@
+"""The packages export exactly their public names, in one sorted ``__all__``."""
+
+from __future__ import annotations
+
+import importlib
+import types
+
+import pytest
+
+
+@pytest.mark.parametrize("package", ["hybrid", "lang"])
+def test_all_is_sorted_and_complete(package: str) -> None:
+    """``__all__`` is sorted and equals the package's public, non-module names."""
+    module = importlib.import_module(package)
+    exported = list(module.__all__)
+    assert exported == sorted(exported)
+    public = {
+        name
+        for name, value in vars(module).items()
+        if not name.startswith("_") and not isinstance(value, types.ModuleType)
+        and name not in ("annotations",)
+    }
+    assert set(exported) - {"__version__"} == public
+
+
+def test_hybrid_does_not_import_lang_or_heavy_backends() -> None:
+    """``import hybrid`` stays light: no lang, cli, z3, scipy or matplotlib."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hybrid; "
+        "print(sorted(m for m in ('lang', 'hybrid.cli', 'z3', 'scipy', 'matplotlib', 'networkx') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
