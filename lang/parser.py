@@ -1,0 +1,388 @@
+"""Parse model text into ``lang.syntax``: the cached lark parser and its error sentences.
+
+The grammar (``grammar.lark``) is loaded once, LALR with positions. Lark's errors become
+``DslSyntaxError`` with a Span and, for the usual mistakes, a sentence and a hint chosen
+from a table of bad examples (lark's ``match_examples``, as ``lark/load_grammar.py`` does
+with ``GRAMMAR_ERRORS``). Before lark sees the text a cheap scan rejects what lark would
+handle badly: an unterminated ``/*`` comment, absurdly deep bracket nesting and empty
+files; after parsing, a depth check keeps later tree walks far from Python's recursion
+limit.
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import re
+
+from lark import Lark, Token, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+
+from hybrid.errors import DslSyntaxError, HybridError
+from hybrid.source import Span
+from lang import syntax as s
+from lang.transform import KEYWORDS, ToSyntax
+
+__all__ = ["MAX_NESTING", "grammar", "parse_syntax"]
+
+#: The deepest nesting of brackets, and of expression operators, the parser accepts.
+MAX_NESTING = 100
+
+
+@functools.cache
+def grammar() -> Lark:
+    """Return the DSL's lark parser, built once."""
+    return Lark.open_from_package(
+        "lang",
+        "grammar.lark",
+        ("",),
+        parser="lalr",
+        propagate_positions=True,
+        maybe_placeholders=True,
+    )
+
+
+def parse_syntax(text: str, filename: str = "<string>") -> s.Module:
+    """Parse ``text`` into the surface AST, or raise ``DslSyntaxError`` with a Span.
+
+    Raises
+    ------
+    DslSyntaxError
+        The text is not a model file of the DSL.
+    """
+    unclosed = _prescan(text, filename)
+    try:
+        tree = grammar().parse(text)
+    except UnexpectedInput as error:
+        raise _syntax_error(error, text, filename, unclosed) from None
+    _check_depth(tree, filename)
+    try:
+        return ToSyntax(filename, text).transform(tree)
+    except VisitError as error:
+        if isinstance(error.orig_exc, HybridError):
+            raise error.orig_exc from None
+        raise
+
+
+# ---- the scan before lark --------------------------------------------------------
+
+_SCAN = re.compile(r"//[^\n]*|/\*|[(\[{]|[)\]}]|\S")
+_OPEN = {"(": ")", "[": "]", "{": "}"}
+
+
+def _position(text: str, pos: int) -> tuple[int, int]:
+    line = text.count("\n", 0, pos) + 1
+    col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+    return line, col
+
+
+def _span_at(text: str, filename: str, pos: int, width: int = 1) -> Span:
+    line, col = _position(text, pos)
+    return Span(filename, line, col, line, col + width - 1)
+
+
+def _prescan(text: str, filename: str) -> tuple[int, int] | None:
+    """Reject unterminated comments, deep nesting and empty files; return an unclosed ``{``.
+
+    The result is the (line, col) of the first bracket that is never closed, for hints.
+    """
+    stack: list[int] = []
+    significant = False
+    pos = 0
+    while True:
+        match = _SCAN.search(text, pos)
+        if match is None:
+            break
+        token = match.group()
+        pos = match.end()
+        if token.startswith("//"):
+            continue
+        if token == "/*":
+            end = text.find("*/", pos)
+            if end < 0:
+                msg = "unterminated comment: this '/*' has no closing '*/'"
+                raise DslSyntaxError(msg, _span_at(text, filename, match.start(), 2), hint="close it with */")
+            pos = end + 2
+            continue
+        significant = True
+        if token in _OPEN:
+            stack.append(match.start())
+            if len(stack) > MAX_NESTING:
+                msg = f"brackets are nested more than {MAX_NESTING} deep"
+                raise DslSyntaxError(
+                    msg,
+                    _span_at(text, filename, match.start()),
+                    hint="simplify the expression, for example with intermediate constants",
+                )
+        elif token in ")]}":
+            if stack and _OPEN[text[stack[-1]]] == token:
+                stack.pop()
+    if not significant:
+        msg = "the file is empty: it declares no automaton"
+        raise DslSyntaxError(
+            msg,
+            Span(filename, 1, 1),
+            hint="start with `automaton Name { initial mode M {} }`, or see docs/language.md",
+        )
+    return _position(text, stack[0]) if stack else None
+
+
+def _check_depth(tree: Tree[Token], filename: str) -> None:
+    """Reject parse trees deeper than ``MAX_NESTING`` (iteratively, so any depth is safe)."""
+    stack: list[tuple[Tree[Token], int]] = [(tree, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_NESTING + 8:  # + the levels of declarations around an expression
+            meta = node.meta
+            span = Span(filename, meta.line, meta.column) if not getattr(meta, "empty", True) else None
+            msg = f"the expression is nested more than {MAX_NESTING} levels deep"
+            raise DslSyntaxError(msg, span, hint="split it, for example with intermediate constants")
+        for child in node.children:
+            if isinstance(child, Tree):
+                stack.append((child, depth + 1))
+
+
+# ---- lark errors as sentences ----------------------------------------------------
+
+_EDGE = "an edge reads `edge SRC -> DST [when GUARD] [do RESET, ...] [sync LABEL]`"
+_FLOW = "a flow reads `flow x' = RATE` or `flow x' in [LOW, HIGH]`, with a prime after the variable"
+_RESET = "a reset is written `x := VALUE`, with `:=`; `==` compares and `=` declares"
+_COMPARE = "compare with `==`; a single `=` only gives a declaration its value"
+_DECLARE = "a declaration takes its value with a single `=`; `==` compares"
+_VAR = "a variable reads `var NAME: real|clock|bool|int[LOW..HIGH] [= VALUE | in [LOW, HIGH]]`"
+_CHECK = (
+    "a property reads `check [NAME:] deadlock-free | reachable P | unreachable P | always P "
+    "[within K] [expect holds|violated|unknown]`"
+)
+_ITE = "a conditional needs all three parts: `if COND then A else B`"
+_BODY = "an automaton body holds `var`, `flow`, `mode` and `edge` declarations"
+_TOP = "a file holds `const`, `channel`, `template`, `automaton`, `system` and `check` declarations"
+_CLAUSES = "the clauses of an edge go in this order: `when GUARD`, `do ACTIONS`, `sync LABEL`"
+_INSTANCE = "an instance reads `name = Template(ARGS)` or `name[i in 1..N] = Template(i)`"
+_RANGE = "an int range reads `int[LOW..HIGH]`, with two dots"
+
+#: Bad examples and what to say about them: (message or None for the generic one, hint).
+SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
+    ("expected '->' between the two modes of an edge", _EDGE): [
+        "automaton A { edge M N }",
+        "automaton A { edge M - N }",
+        "automaton A { edge M => N }",
+        "automaton A { edge M to N }",
+    ],
+    (None, "an edge names its modes: `edge SRC -> DST`"): [
+        "automaton A { edge -> N }",
+        "automaton A { edge M -> -> N }",
+        "automaton A { edge M -> when x > 0 }",
+    ],
+    ("a flow needs a prime after the variable, as in x' = ...", _FLOW): [
+        "automaton A { mode M { flow x = 1 } }",
+        "automaton A { flow x = 1 }",
+        "automaton A { mode M { flow x' = 1, y = 2 } }",
+        "automaton A { flow x' = 1, y = 2 }",
+        "automaton A { mode M { flow x in [1, 2] } }",
+    ],
+    ("a reset needs ':=', not '='", _RESET): [
+        "automaton A { edge M -> N do x = 1 }",
+        "automaton A { edge M -> N do x == 1 }",
+        "automaton A { edge M -> N do y := 1, x = 1 }",
+        "automaton A { edge M -> N do y := 1, x == 1 }",
+    ],
+    ("'=' declares; to compare, write '=='", _COMPARE): [
+        "automaton A { edge M -> N when x = 1 }",
+        "automaton A { mode M { invariant x = 1 } }",
+        "check reachable x = 1",
+        "check always x = 1",
+        "check unreachable x = 1",
+        "automaton A { edge M -> N when x > 0 and y = 1 }",
+        "automaton A { edge M -> N when (x = 1) }",
+    ],
+    ("a declaration takes its value with '=', not '=='", _DECLARE): [
+        "const N == 1",
+        "automaton A { var x: real == 1 }",
+        "system { r == R() }",
+    ],
+    ("'=' is not a comparison; write '==' or '<='", _COMPARE): [
+        "automaton A { edge M -> N when x =< 1 }",
+    ],
+    (None, _VAR): [
+        "automaton A { var x real }",
+        "automaton A { var x: float }",
+        "automaton A { var x: real := 1 }",
+        "automaton A { var : real }",
+    ],
+    (None, _RANGE): [
+        "automaton A { var n: int[0, 3] }",
+        "automaton A { var n: int[0 .. ] }",
+        "automaton A { var n: int[0:3] }",
+    ],
+    (None, _CHECK): [
+        "check x > 0",
+        "check deadlock",
+        "check name deadlock-free",
+        "check P: within 3",
+    ],
+    (None, _ITE): [
+        "const a = if true then 1",
+        "const a = if true 1 else 2",
+    ],
+    (None, _CLAUSES): [
+        "automaton A { edge M -> N do x := 1 when x > 0 }",
+        "automaton A { edge M -> N sync l when x > 0 }",
+        "automaton A { edge M -> N sync l do x := 1 }",
+    ],
+    (None, _INSTANCE): [
+        "system { r }",
+        "system { r = }",
+        "system { r[1..3] = R() }",
+        "system { r[i = 1..3] = R() }",
+    ],
+    ("modes, edges and variables belong inside an automaton or a template", _TOP): [
+        "mode M {}",
+        "var x: real",
+        "edge A -> B",
+        "flow x' = 1",
+        "initial mode M {}",
+    ],
+}
+
+_EXPRESSION_START = frozenset({"NAME", "NUMBER", "LPAR", "MINUS", "NOT", "TRUE", "FALSE", "IF"})
+_OPERATORS = frozenset({"PLUS", "STAR", "SLASH", "CIRCUMFLEX"})
+
+_NAME_NOUNS = {
+    "edge": "a mode name",
+    "->": "a mode name",
+    "mode": "a mode name",
+    "var": "a variable name",
+    "const": "a constant name",
+    "template": "a template name",
+    "automaton": "an automaton name",
+    "channel": "a channel name",
+    "sync": "a label name",
+    "send": "a channel name",
+    "receive": "a channel name",
+    "from": "a template name",
+    "flow": "a variable name",
+    ",": "a name",
+    ":=": "a name",
+}
+
+_CHARACTER_HINTS = {
+    ";": "declarations need no ';'; start the next one on a new line",
+    "&": "write `and` for a conjunction",
+    "|": "write `or` for a disjunction",
+    "!": "write `not` for a negation (`!=` is 'not equal')",
+    "#": "comments start with // or are enclosed in /* */",
+    '"': "the language has no strings; names are written bare",
+    "\u2032": "write the prime as an ASCII apostrophe: x'",
+    "\u2019": "write the prime as an ASCII apostrophe: x'",
+    "%": "there is no remainder operator",
+    "?": "write a conditional as `if COND then A else B`",
+    "\t": "",
+}
+
+
+def _terminal_repr(name: str) -> str:
+    if name == "NAME":
+        return "a name"
+    if name == "NUMBER":
+        return "a number"
+    if name == "$END":
+        return "end of file"
+    for terminal in grammar().terminals:
+        if terminal.name == name:
+            raw = terminal.pattern.raw
+            if raw is not None and raw.startswith('"'):
+                return raw
+            return terminal.user_repr()
+    return name
+
+
+def _describe_expected(expected: set[str], previous: str | None) -> str:
+    names = set(expected)
+    parts: list[str] = []
+    if _EXPRESSION_START <= names:
+        names -= _EXPRESSION_START
+        parts.append("an expression")
+    if _OPERATORS <= names:
+        names -= _OPERATORS | {"MINUS", "LESSTHAN", "MORETHAN", "AND", "OR"}
+        names -= {t.name for t in grammar().terminals if t.pattern.raw in ('"=="', '"!="', '"<="', '">="')}
+        parts.append("an operator")
+    rendered = []
+    for name in sorted(names, key=_terminal_repr):
+        if name == "NAME" and previous in _NAME_NOUNS:
+            rendered.append(_NAME_NOUNS[previous])
+        else:
+            rendered.append(_terminal_repr(name))
+    parts.extend(rendered)
+    if not parts:
+        return "something else"
+    if len(parts) == 1:
+        return parts[0]
+    if len(parts) > 10:
+        return "one of " + ", ".join(parts[:10]) + ", ..."
+    return "one of " + ", ".join(parts)
+
+
+_PREVIOUS = re.compile(r"(->|:=|[A-Za-z_][A-Za-z_0-9]*|\S)\s*$")
+
+
+def _previous_token(text: str, pos: int) -> str | None:
+    match = _PREVIOUS.search(text, 0, pos) if pos > 0 else None
+    return match.group(1) if match else None
+
+
+def _syntax_error(
+    error: UnexpectedInput, text: str, filename: str, unclosed: tuple[int, int] | None
+) -> DslSyntaxError:
+    """Turn a lark error into a sentence with a Span and a hint."""
+    hint: str | None = None
+    if isinstance(error, UnexpectedCharacters):
+        pos = error.pos_in_stream
+        char = text[pos] if 0 <= pos < len(text) else ""
+        shown = char if char.isprintable() and char not in " " else repr(char)
+        message = f"unexpected character '{shown}'" if char.isprintable() else f"unexpected character {shown}"
+        hint = _CHARACTER_HINTS.get(char) or None
+        if hint is None and not char.isascii():
+            hint = "names are ASCII letters, digits and '_'"
+        if char == "=" and text.startswith("=<", pos):
+            hint = "write `<=` for 'at most'"
+        return DslSyntaxError(message, _span_at(text, filename, pos), hint=hint)
+    if not isinstance(error, (UnexpectedToken, UnexpectedEOF)):
+        return DslSyntaxError("the text could not be parsed", None)
+    token = error.token
+    at_end = token.type == "$END"
+    if at_end:
+        pos = len(text.rstrip())
+        span = _span_at(text, filename, max(0, pos - 1)) if pos > 0 else Span(filename, 1, 1)
+        shown = "end of file"
+    else:
+        pos = token.start_pos if token.start_pos is not None else 0
+        span = _span_at(text, filename, pos, max(1, len(str(token))))
+        shown = f"'{token}'"
+    expected = set(getattr(error, "expected", None) or getattr(error, "accepts", None) or ())
+    previous = _previous_token(text, pos)
+    message = f"unexpected {shown}; expected {_describe_expected(expected, previous)}"
+    if token.type == "NAME" and "NAME" not in expected and str(token) not in KEYWORDS:
+        keywords = sorted(
+            _terminal_repr(t).strip('"') for t in expected if _terminal_repr(t).startswith('"')
+        )
+        message = f"unknown keyword '{token}'; expected {_describe_expected(expected, previous)}"
+        close = difflib.get_close_matches(str(token), keywords, n=1)
+        if close:
+            hint = f"did you mean '{close[0]}'?"
+    label = None
+    if error.state is not None:
+        try:
+            label = error.match_examples(grammar().parse, SYNTAX_EXAMPLES, use_accepts=True)
+        except Exception:  # noqa: BLE001 - a failing example must never hide the real error
+            label = None
+    if label is not None:
+        custom, table_hint = label
+        if custom is not None:
+            message = f"{custom} (found {shown})"
+        hint = table_hint if hint is None else f"{hint}; {table_hint}"
+    if unclosed is not None and (at_end or token.type in ("MODE", "EDGE", "TEMPLATE", "AUTOMATON", "SYSTEM", "CHECK")):
+        line, col = unclosed
+        note = f"the bracket at line {line}, column {col} is never closed"
+        hint = note if hint is None else f"{hint}; {note}"
+    return DslSyntaxError(message, span, hint=hint)

@@ -1,0 +1,503 @@
+"""Turn lark's parse tree into ``lang.syntax`` nodes, each with a Span from lark's meta.
+
+One method per grammar rule (or alias), called with ``@v_args(inline=True, meta=True)``.
+Lexical checks that the grammar leaves open happen here: a number must be well formed
+(``2x`` is one bad token, see the grammar), and a keyword cannot be used as a name.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from lark import Token, Transformer, v_args
+from lark.tree import Meta
+
+from hybrid.errors import DslSyntaxError
+from hybrid.source import Span
+from lang import syntax as s
+
+__all__ = ["KEYWORDS", "MAX_EXPONENT", "ToSyntax", "number_error", "span_of_meta", "span_of_token"]
+
+#: Words the grammar uses as keywords; none of them can name anything.
+KEYWORDS = frozenset(
+    {
+        "always", "and", "automaton", "bool", "broadcast", "capacity", "chan", "channel", "check",
+        "clock", "const", "delayed", "do", "edge", "else", "expect", "false", "flow", "from", "if",
+        "immediate", "in", "initial", "int", "invariant", "label", "mode", "not", "or", "reachable",
+        "real", "receive", "send", "sync", "system", "template", "then", "true", "unreachable",
+        "urgent", "var", "when", "within",
+    }
+)  # fmt: skip
+
+#: The largest decimal exponent a number literal may have (``1e400`` is fine, ``1e5000`` is not).
+MAX_EXPONENT = 1000
+
+_NUMBER = re.compile(r"[0-9]+(\.[0-9]+)?([eE]([+-]?[0-9]+))?")
+
+
+def span_of_meta(filename: str, meta: Meta) -> Span:
+    """Return the Span of a rule match (lark columns are 1-based, the end exclusive)."""
+    if getattr(meta, "empty", True):
+        return Span(filename, 1, 1)
+    return Span(filename, meta.line, meta.column, meta.end_line, meta.end_column - 1)
+
+
+def span_of_token(filename: str, token: Token) -> Span:
+    """Return the Span of one token."""
+    line = token.line or 1
+    col = token.column or 1
+    end_line = token.end_line if token.end_line is not None else line
+    end_col = token.end_column - 1 if token.end_column is not None else col
+    return Span(filename, line, col, end_line, end_col)
+
+
+def number_error(text: str) -> str | None:
+    """Return why ``text`` is not a number literal, or ``None`` when it is one."""
+    match = _NUMBER.fullmatch(text)
+    if match is None:
+        return f"invalid number '{text}'"
+    exponent = match.group(3)
+    if exponent is not None and abs(int(exponent)) > MAX_EXPONENT:
+        return f"invalid number '{text}': the exponent is larger than {MAX_EXPONENT}"
+    return None
+
+
+_NUMBER_HINT = "a number is digits with an optional fraction and exponent, as in 20, 0.5 or 1e-3"
+
+
+@v_args(inline=True, meta=True)
+class ToSyntax(Transformer[Token, s.Module]):
+    """Build the surface AST of one file."""
+
+    def __init__(self, filename: str, text: str) -> None:
+        super().__init__(visit_tokens=False)
+        self.filename = filename
+        self.text = text
+
+    # ---- helpers ---------------------------------------------------------------
+
+    def _span(self, meta: Meta) -> Span:
+        return span_of_meta(self.filename, meta)
+
+    def _tspan(self, token: Token) -> Span:
+        return span_of_token(self.filename, token)
+
+    def _name(self, token: Token) -> str:
+        name = str(token)
+        if name in KEYWORDS:
+            msg = f"'{name}' is a keyword and cannot be used as a name"
+            raise DslSyntaxError(msg, self._tspan(token), hint=f"rename it, for example '{name}_'")
+        return name
+
+    # ---- file ------------------------------------------------------------------
+
+    def start(self, meta: Meta, *items: Any) -> s.Module:
+        flat: list[s.Item] = []
+        for item in items:
+            if isinstance(item, list):
+                flat.extend(item)
+            else:
+                flat.append(item)
+        return s.Module(tuple(flat), self.filename, self.text)
+
+    # ---- constants and channels ------------------------------------------------
+
+    def const_decl(self, meta: Meta, name: Token, value: s.Expr) -> s.Const:
+        return s.Const(self._name(name), value, self._span(meta), self._tspan(name))
+
+    def broadcast(self, meta: Meta) -> bool:
+        return True
+
+    def array_size(self, meta: Meta, size: s.Expr) -> s.Expr:
+        return size
+
+    def capacity(self, meta: Meta, value: s.Expr) -> s.Expr:
+        return value
+
+    def type_bool(self, meta: Meta) -> str:
+        return "bool"
+
+    def type_int(self, meta: Meta) -> str:
+        return "int"
+
+    def type_real(self, meta: Meta) -> str:
+        return "real"
+
+    def type_clock(self, meta: Meta) -> str:
+        return "clock"
+
+    def type_chan(self, meta: Meta) -> str:
+        return "chan"
+
+    def type_label(self, meta: Meta) -> str:
+        return "label"
+
+    def immediate(self, meta: Meta) -> tuple[str, s.Expr | None]:
+        return ("immediate", None)
+
+    def delayed(self, meta: Meta, bound: s.Expr | None) -> tuple[str, s.Expr | None]:
+        return ("delayed", bound)
+
+    def channel_decl(
+        self,
+        meta: Meta,
+        broadcast: bool | None,
+        name: Token,
+        size: s.Expr | None,
+        message_type: str | None,
+        capacity: s.Expr | None,
+        delivery: tuple[str, s.Expr | None] | None,
+    ) -> s.Channel:
+        kind, max_delay = delivery if delivery is not None else ("immediate", None)
+        return s.Channel(
+            self._name(name),
+            size,
+            message_type or "bool",
+            bool(broadcast),
+            capacity,
+            kind,
+            max_delay,
+            self._span(meta),
+            self._tspan(name),
+        )
+
+    # ---- templates -------------------------------------------------------------
+
+    def params(self, meta: Meta, *params: s.Param) -> tuple[s.Param, ...]:
+        return params
+
+    def param(self, meta: Meta, name: Token, type_: str) -> s.Param:
+        return s.Param(self._name(name), type_, self._span(meta))
+
+    def _body(self, name: str, params: tuple[s.Param, ...], items: tuple[Any, ...], meta: Meta,
+              name_span: Span) -> s.Template:
+        variables: list[s.Var] = []
+        flows: list[s.Flow] = []
+        modes: list[s.Mode] = []
+        edges: list[s.Edge] = []
+        for item in items:
+            if isinstance(item, s.Var):
+                variables.append(item)
+            elif isinstance(item, tuple):  # a default `flow` line
+                flows.extend(item)
+            elif isinstance(item, s.Mode):
+                modes.append(item)
+            else:
+                edges.append(item)
+        return s.Template(
+            name, params, tuple(variables), tuple(flows), tuple(modes), tuple(edges), self._span(meta), name_span
+        )
+
+    def template_decl(self, meta: Meta, name: Token, params: tuple[s.Param, ...] | None, *items: Any) -> s.Template:
+        return self._body(self._name(name), params or (), items, meta, self._tspan(name))
+
+    def origin(self, meta: Meta, name: Token, args: tuple[s.Expr, ...] | None) -> tuple[str, tuple[s.Expr, ...]]:
+        return (self._name(name), args or ())
+
+    def automaton_decl(
+        self,
+        meta: Meta,
+        name: Token,
+        index: s.Expr | None,
+        origin: tuple[str, tuple[s.Expr, ...]] | None,
+        *items: Any,
+    ) -> s.Automaton:
+        body = self._body(self._name(name), (), items, meta, self._tspan(name))
+        template, args = origin if origin is not None else (None, ())
+        return s.Automaton(self._name(name), index, template, args, body, self._span(meta), self._tspan(name))
+
+    def var_decl(self, meta: Meta, name: Token, type_: str | tuple[str, Any, Any, Span], init: Any) -> s.Var:
+        if isinstance(type_, str):
+            kind, lower, upper, type_span = type_, None, None, self._span(meta)
+        else:
+            kind, lower, upper, type_span = type_
+        initial = initial_high = None
+        is_range = False
+        if init is not None:
+            is_range, initial, initial_high = init
+        return s.Var(
+            self._name(name),
+            kind,
+            lower,
+            upper,
+            initial,
+            initial_high,
+            is_range,
+            self._span(meta),
+            self._tspan(name),
+            type_span,
+        )
+
+    def int_range(self, meta: Meta, low: s.Expr, high: s.Expr) -> tuple[s.Expr, s.Expr]:
+        return (low, high)
+
+    def type_int_range(self, meta: Meta, bounds: tuple[s.Expr, s.Expr] | None) -> tuple[str, Any, Any, Span]:
+        low, high = bounds if bounds is not None else (None, None)
+        return ("int", low, high, self._span(meta))
+
+    def init_value(self, meta: Meta, value: s.Expr) -> tuple[bool, s.Expr, None]:
+        return (False, value, None)
+
+    def init_range(self, meta: Meta, low: s.Expr, high: s.Expr) -> tuple[bool, s.Expr, s.Expr]:
+        return (True, low, high)
+
+    def default_flow(self, meta: Meta, *flows: s.Flow) -> tuple[s.Flow, ...]:
+        return flows
+
+    def flow_eq(self, meta: Meta, name: Token, rate: s.Expr) -> s.Flow:
+        return s.Flow(self._name(name), rate, None, self._span(meta))
+
+    def flow_in(self, meta: Meta, name: Token, low: s.Expr, high: s.Expr) -> s.Flow:
+        return s.Flow(self._name(name), low, high, self._span(meta))
+
+    def flag_initial(self, meta: Meta) -> tuple[str, Span]:
+        return ("initial", self._span(meta))
+
+    def flag_urgent(self, meta: Meta) -> tuple[str, Span]:
+        return ("urgent", self._span(meta))
+
+    def mode_flow(self, meta: Meta, *flows: s.Flow) -> tuple[s.Flow, ...]:
+        return flows
+
+    def invariant(self, meta: Meta, expr: s.Expr) -> s.Expr:
+        return expr
+
+    def mode_decl(self, meta: Meta, *children: Any) -> s.Mode:
+        flags: list[tuple[str, Span]] = []
+        rest = list(children)
+        while rest and isinstance(rest[0], tuple) and len(rest[0]) == 2 and rest[0][0] in ("initial", "urgent"):
+            flags.append(rest.pop(0))
+        name = rest.pop(0)
+        seen: set[str] = set()
+        for flag, span in flags:
+            if flag in seen:
+                raise DslSyntaxError(f"mode '{name}' is marked '{flag}' twice", span, hint=f"write '{flag}' once")
+            seen.add(flag)
+        flows: list[s.Flow] = []
+        invariants: list[s.Expr] = []
+        for item in rest:
+            if isinstance(item, tuple):
+                flows.extend(item)
+            else:
+                invariants.append(item)
+        return s.Mode(
+            self._name(name),
+            "initial" in seen,
+            "urgent" in seen,
+            tuple(flows),
+            tuple(invariants),
+            self._span(meta),
+            self._tspan(name),
+        )
+
+    def edge_urgent(self, meta: Meta) -> bool:
+        return True
+
+    def guard(self, meta: Meta, expr: s.Expr) -> s.Expr:
+        return expr
+
+    def actions(self, meta: Meta, *actions: s.Action) -> tuple[s.Action, ...]:
+        return actions
+
+    def sync(self, meta: Meta, ref: s.Ref) -> s.Ref:
+        return ref
+
+    def ref(self, meta: Meta, name: Token, index: s.Expr | None) -> s.Ref:
+        return s.Ref(self._name(name), index, self._span(meta))
+
+    def assign(self, meta: Meta, name: Token, value: s.Expr) -> s.Assign:
+        return s.Assign(self._name(name), value, self._span(meta))
+
+    def send(self, meta: Meta, channel: s.Ref, value: s.Expr) -> s.Send:
+        return s.Send(channel, value, self._span(meta))
+
+    def receive(self, meta: Meta, channel: s.Ref, name: Token) -> s.Receive:
+        return s.Receive(channel, self._name(name), self._span(meta), self._tspan(name))
+
+    def edge_decl(
+        self,
+        meta: Meta,
+        urgent: bool | None,
+        source: Token,
+        target: Token,
+        guard: s.Expr | None,
+        actions: tuple[s.Action, ...] | None,
+        label: s.Ref | None,
+    ) -> s.Edge:
+        return s.Edge(
+            self._name(source),
+            self._name(target),
+            guard,
+            actions or (),
+            label,
+            bool(urgent),
+            self._span(meta),
+            self._tspan(source),
+            self._tspan(target),
+        )
+
+    # ---- system ----------------------------------------------------------------
+
+    def system_decl(self, meta: Meta, *instances: s.Instance) -> list[s.Instance]:
+        return list(instances)
+
+    def args(self, meta: Meta, *args: s.Expr) -> tuple[s.Expr, ...]:
+        return args
+
+    def instance(self, meta: Meta, name: Token, template: Token, args: tuple[s.Expr, ...] | None) -> s.Instance:
+        return s.Instance(
+            self._name(name), None, None, None, self._name(template), args or (), self._span(meta),
+            self._tspan(template),
+        )
+
+    def instance_array(
+        self,
+        meta: Meta,
+        name: Token,
+        var: Token,
+        low: s.Expr,
+        high: s.Expr,
+        template: Token,
+        args: tuple[s.Expr, ...] | None,
+    ) -> s.Instance:
+        return s.Instance(
+            self._name(name), self._name(var), low, high, self._name(template), args or (), self._span(meta),
+            self._tspan(template),
+        )
+
+    # ---- properties ------------------------------------------------------------
+
+    def check_name(self, meta: Meta, name: Token) -> str:
+        return self._name(name)
+
+    def deadlock_free(self, meta: Meta, token: Token) -> tuple[str, None]:
+        return ("deadlock-free", None)
+
+    def reachable(self, meta: Meta, expr: s.Expr) -> tuple[str, s.Expr]:
+        return ("reachable", expr)
+
+    def unreachable(self, meta: Meta, expr: s.Expr) -> tuple[str, s.Expr]:
+        return ("unreachable", expr)
+
+    def always(self, meta: Meta, expr: s.Expr) -> tuple[str, s.Expr]:
+        return ("always", expr)
+
+    def within(self, meta: Meta, expr: s.Expr) -> s.Expr:
+        return expr
+
+    def expect(self, meta: Meta, status: Token) -> tuple[str, Span]:
+        value = str(status)
+        if value not in ("holds", "violated", "unknown"):
+            msg = f"unknown verdict '{value}' after expect"
+            raise DslSyntaxError(msg, self._tspan(status), hint="write `expect holds`, `expect violated` or `expect unknown`")
+        return (value, self._tspan(status))
+
+    def check_decl(
+        self,
+        meta: Meta,
+        name: str | None,
+        prop: tuple[str, s.Expr | None],
+        within: s.Expr | None,
+        expect: tuple[str, Span] | None,
+    ) -> s.Check:
+        kind, predicate = prop
+        return s.Check(
+            name,
+            kind,
+            predicate,
+            within,
+            expect[0] if expect else None,
+            self._span(meta),
+            expect[1] if expect else None,
+        )
+
+    # ---- expressions -----------------------------------------------------------
+
+    def ite(self, meta: Meta, cond: s.Expr, then: s.Expr, orelse: s.Expr) -> s.Ite:
+        return s.Ite(cond, then, orelse, self._span(meta))
+
+    def or_(self, meta: Meta, *operands: s.Expr) -> s.BoolOp:
+        return s.BoolOp("or", operands, self._span(meta))
+
+    def and_(self, meta: Meta, *operands: s.Expr) -> s.BoolOp:
+        return s.BoolOp("and", operands, self._span(meta))
+
+    def not_(self, meta: Meta, operand: s.Expr) -> s.Unary:
+        return s.Unary("not", operand, self._span(meta))
+
+    def _compare(self, op: str, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return s.Compare(op, left, right, self._span(meta))
+
+    def eq(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare("==", meta, left, right)
+
+    def ne(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare("!=", meta, left, right)
+
+    def lt(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare("<", meta, left, right)
+
+    def le(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare("<=", meta, left, right)
+
+    def gt(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare(">", meta, left, right)
+
+    def ge(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Compare:
+        return self._compare(">=", meta, left, right)
+
+    def _binary(self, op: str, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return s.Binary(op, left, right, self._span(meta))
+
+    def add(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return self._binary("+", meta, left, right)
+
+    def sub(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return self._binary("-", meta, left, right)
+
+    def mul(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return self._binary("*", meta, left, right)
+
+    def div(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return self._binary("/", meta, left, right)
+
+    def pow(self, meta: Meta, left: s.Expr, right: s.Expr) -> s.Binary:
+        return self._binary("^", meta, left, right)
+
+    def neg(self, meta: Meta, operand: s.Expr) -> s.Unary:
+        return s.Unary("-", operand, self._span(meta))
+
+    def number(self, meta: Meta, token: Token) -> s.Number:
+        text = str(token)
+        problem = number_error(text)
+        if problem is not None:
+            hint = _NUMBER_HINT
+            if re.fullmatch(r"[0-9.]+[A-Za-z_][A-Za-z_0-9]*", text):
+                hint += "; write a product with `*`, as in 2 * x"
+            raise DslSyntaxError(problem, self._tspan(token), hint=hint)
+        return s.Number(text, self._span(meta))
+
+    def true(self, meta: Meta) -> s.Bool:
+        return s.Bool(True, self._span(meta))
+
+    def false(self, meta: Meta) -> s.Bool:
+        return s.Bool(False, self._span(meta))
+
+    def name(self, meta: Meta, token: Token) -> s.Name:
+        return s.Name(self._name(token), self._span(meta))
+
+    def prime(self, meta: Meta, token: Token) -> s.Prime:
+        return s.Prime(self._name(token), self._span(meta))
+
+    def call(self, meta: Meta, func: Token, args: tuple[s.Expr, ...] | None) -> s.Call:
+        return s.Call(self._name(func), args or (), self._span(meta))
+
+    def index(self, meta: Meta, name: Token, index: s.Expr) -> s.Index:
+        return s.Index(self._name(name), index, self._span(meta))
+
+    def qualified(self, meta: Meta, instance: Token, member: Token) -> s.Qualified:
+        return s.Qualified(self._name(instance), None, self._name(member), self._span(meta))
+
+    def qualified_index(self, meta: Meta, instance: Token, index: s.Expr, member: Token) -> s.Qualified:
+        return s.Qualified(self._name(instance), index, self._name(member), self._span(meta))

@@ -1,0 +1,67 @@
+"""Every shipped example parses, with the instances, modes and properties it documents."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+import lang
+from hybrid.model import PropertyKind, VarKind
+from hybrid.results import Status
+
+EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.ha"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_example_parses(path: Path) -> None:
+    """Each example loads into a network with at least one instance and one property."""
+    network = lang.load(path)
+    assert network.automata
+    assert network.properties
+    assert network.source == str(path)
+
+
+def test_thermostat_shape() -> None:
+    """The thermostat is one instance with a real x and modes Off (initial) and On."""
+    network = lang.load(EXAMPLES[0].parent / "thermostat.ha")
+    (thermostat,) = network.automata
+    assert thermostat.name == "Thermostat"
+    assert thermostat.mode_names == ("Off", "On")
+    assert thermostat.initial == "Off"
+    assert [v.name for v in thermostat.variables] == ["Thermostat.x"]
+    assert [p.name for p in network.properties] == ["deadlock_free_25", "in_band", "never_below", "turns_on"]
+    assert network.get_property("turns_on").within == 1
+
+
+def test_box_transport_shape() -> None:
+    """The box transport has robot1 and robot2 from template Robot, with modes A W T L."""
+    network = lang.load(EXAMPLES[0].parent / "box_transport.ha")
+    assert [a.name for a in network.automata] == ["robot1", "robot2"]
+    for robot in network.automata:
+        assert robot.mode_names == ("A", "W", "T", "L")
+        assert robot.template == "Robot"
+    assert network.automata[0].arguments[:2] == ("C12", "C21")
+    assert network.automata[0].alphabet == {"BeginTransportation", "lost1", "lost2"}
+    assert network.receivers("C12") == ("robot2",)
+    assert network.get_property("sinks").kind is PropertyKind.DEADLOCK_FREE
+    assert network.get_property("sinks").expect is Status.VIOLATED
+
+
+@pytest.mark.parametrize("n", [2, 5, 8])
+def test_cooperative_manipulation_parameter(n: int) -> None:
+    """`N` overrides the number of pushers; instances are robot[1]..robot[N]."""
+    network = lang.load(EXAMPLES[0].parent / "cooperative_manipulation.ha", {"N": str(n)})
+    assert [a.name for a in network.automata] == [f"robot[{i}]" for i in range(1, n + 1)]
+    assert dict(network.parameters)["N"] == n
+    assert network.automata[0].variables[0].kind is VarKind.REAL
+
+
+def test_cooperative_manipulation_thousand_is_fast() -> None:
+    """Expanding the template 1000 times takes well under two seconds."""
+    start = time.perf_counter()
+    network = lang.load(EXAMPLES[0].parent / "cooperative_manipulation.ha", {"N": "1000"})
+    elapsed = time.perf_counter() - start
+    assert len(network.automata) == 1000
+    assert elapsed < 2.0
