@@ -1,12 +1,195 @@
-"""Write a Network back as DSL text."""
+"""Write a Network back as DSL text, so that ``parse(dump(n)) == n``.
+
+Templates are gone once a file is resolved, so each instance is written as its own
+``automaton`` with its instance name (``automaton robot[3] from Pusher(3) { ... }``); the
+``from`` clause records the template and arguments it was made from. Inside the body
+variables lose their instance prefix (the parser adds it back); every flow is written
+out, constants are written as ``const`` declarations (they are already folded into the
+expressions) and properties use qualified names (``robot1.x``, ``robot1.L``).
+"""
 
 from __future__ import annotations
 
-from hybrid.model import Network
+import re
+from fractions import Fraction
+
+from hybrid.expr import TRUE, Expr, Var, format_number, free_vars, pretty, substitute
+from hybrid.model import (
+    Assign,
+    Automaton,
+    Channel,
+    Delivery,
+    Edge,
+    Mode,
+    Network,
+    Property,
+    Receive,
+    Send,
+    Variable,
+    VarKind,
+)
 
 __all__ = ["dump"]
 
+_ELEMENT = re.compile(r"(?P<base>[A-Za-z_][A-Za-z_0-9]*)\[(?P<index>-?[0-9]+)\]")
+
 
 def dump(network: Network) -> str:
-    """Return DSL text that parses back to ``network``."""
-    raise NotImplementedError
+    """Return DSL text that parses back to ``network`` (``parse(dump(n)) == n``).
+
+    Examples
+    --------
+    >>> from lang import parse
+    >>> net = parse("automaton A { var x: real = 0  initial mode M { flow x' = 1 } }")
+    >>> parse(dump(net)) == net
+    True
+    """
+    parts: list[str] = []
+    header = f"// Written by lang.dump from {network.source}." if network.source else "// Written by lang.dump."
+    parts.append(header)
+    if network.parameters:
+        parts.append("\n".join(f"const {name} = {_value(value)}" for name, value in network.parameters))
+    if network.channels:
+        parts.append("\n".join(_channels(network.channels)))
+    parts.extend(_automaton(a) for a in network.automata)
+    if network.properties:
+        parts.append("\n".join(_property(p) for p in network.properties))
+    return "\n\n".join(parts) + "\n"
+
+
+def _value(value: Fraction | bool | str) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, Fraction):
+        return format_number(value)
+    return value
+
+
+def _channel_tail(channel: Channel) -> str:
+    text = f": {channel.message_type.value}"
+    if channel.capacity != 1:
+        text += f" capacity {channel.capacity}"
+    if channel.delivery is Delivery.DELAYED:
+        text += " delayed"
+        if channel.max_delay is not None:
+            text += f" <= {format_number(channel.max_delay)}"
+    return text
+
+
+def _channels(channels: tuple[Channel, ...]) -> list[str]:
+    """Write channel declarations, folding ``c[0]``..``c[n-1]`` back into ``channel c[n]``."""
+    lines: list[str] = []
+    i = 0
+    while i < len(channels):
+        channel = channels[i]
+        prefix = "broadcast channel" if channel.broadcast else "channel"
+        match = _ELEMENT.fullmatch(channel.name)
+        if match is not None and match.group("index") == "0":
+            base = match.group("base")
+            size = 1
+            while i + size < len(channels):
+                other = channels[i + size]
+                if other.name != f"{base}[{size}]" or _channel_tail(other) != _channel_tail(channel) or (
+                    other.broadcast != channel.broadcast
+                ):
+                    break
+                size += 1
+            lines.append(f"{prefix} {base}[{size}]{_channel_tail(channel)}")
+            i += size
+            continue
+        lines.append(f"{prefix} {channel.name}{_channel_tail(channel)}")
+        i += 1
+    return lines
+
+
+class _Local:
+    """Print an instance's expressions with its own variables unqualified."""
+
+    def __init__(self, automaton: Automaton) -> None:
+        prefix = automaton.name + "."
+        self.names = {v.name: v.name[len(prefix) :] for v in automaton.variables}
+        self.mapping: dict[str, Expr] = {q: Var(local) for q, local in self.names.items()}
+
+    def name(self, qualified: str) -> str:
+        return self.names.get(qualified, qualified)
+
+    def expr(self, expr: Expr) -> str:
+        if self.mapping.keys() & free_vars(expr):
+            expr = substitute(expr, self.mapping)
+        return pretty(expr)
+
+
+def _variable(variable: Variable, local: _Local) -> str:
+    name = local.name(variable.name)
+    if variable.kind is VarKind.INT:
+        type_ = f"int[{_value(variable.lower)}..{_value(variable.upper)}]"  # type: ignore[arg-type]
+    else:
+        type_ = variable.kind.value
+    text = f"  var {name}: {type_}"
+    if variable.initial_low is not None:
+        if variable.initial_low == variable.initial_high:
+            text += f" = {_value(variable.initial_low)}"
+        else:
+            text += f" in [{_value(variable.initial_low)}, {_value(variable.initial_high)}]"  # type: ignore[arg-type]
+    return text
+
+
+def _mode(mode: Mode, initial: bool, local: _Local) -> str:
+    flags = ("initial " if initial else "") + ("urgent " if mode.urgent else "")
+    lines = [f"  {flags}mode {mode.name} {{"]
+    flows = []
+    for flow in mode.flows:
+        name = local.name(flow.variable)
+        if flow.rate_max is None:
+            flows.append(f"{name}' = {local.expr(flow.rate)}")
+        else:
+            flows.append(f"{name}' in [{local.expr(flow.rate)}, {local.expr(flow.rate_max)}]")
+    if flows:
+        lines.append("    flow " + ", ".join(flows))
+    if mode.invariant != TRUE:
+        lines.append(f"    invariant {local.expr(mode.invariant)}")
+    lines.append("  }")
+    return "\n".join(lines) if len(lines) > 2 else f"  {flags}mode {mode.name} {{}}"
+
+
+def _edge(edge: Edge, local: _Local) -> str:
+    text = f"  {'urgent ' if edge.urgent else ''}edge {edge.source} -> {edge.target}"
+    if edge.guard != TRUE:
+        text += f" when {local.expr(edge.guard)}"
+    if edge.actions:
+        actions = []
+        for action in edge.actions:
+            if isinstance(action, Assign):
+                actions.append(f"{local.name(action.variable)} := {local.expr(action.value)}")
+            elif isinstance(action, Send):
+                actions.append(f"send {action.channel}({local.expr(action.value)})")
+            elif isinstance(action, Receive):
+                actions.append(f"receive {action.channel}({local.name(action.variable)})")
+        text += " do " + ", ".join(actions)
+    if edge.label is not None:
+        text += f" sync {edge.label}"
+    return text
+
+
+def _automaton(automaton: Automaton) -> str:
+    local = _Local(automaton)
+    head = f"automaton {automaton.name}"
+    if automaton.template is not None:
+        head += f" from {automaton.template}({', '.join(_value(a) for a in automaton.arguments)})"
+    lines = [head + " {"]
+    lines.extend(_variable(v, local) for v in automaton.variables)
+    lines.extend(_mode(m, m.name == automaton.initial, local) for m in automaton.modes)
+    lines.extend(_edge(e, local) for e in automaton.edges)
+    lines.append("}")
+    return "\n".join(lines)
+
+
+def _property(prop: Property) -> str:
+    text = f"check {prop.name}: {prop.kind.value}"
+    if prop.predicate is not None:
+        text += f" {pretty(prop.predicate)}"
+    if prop.within is not None:
+        text += f" within {prop.within}"
+    if prop.expect is not None:
+        text += f" expect {prop.expect.value}"
+    return text
