@@ -1,0 +1,2115 @@
+"""Simulate a network with scipy's ODE solvers, taking each jump at the instant it becomes due.
+
+The product of the instances is simulated (thesis §4.5): synchronised edges fire together,
+messages follow their channel's delivery (immediate, or delayed by a fixed or a seeded
+random delay), flows are united and invariants conjoined. Between jumps the flows of the
+current product mode are integrated with one of scipy's ``OdeSolver`` classes (``RK45``,
+``DOP853``, ``LSODA``, ``Radau``, ``BDF``, ``RK23``), stepped by hand as ``solve_ivp``
+does, so that event handling stays ours:
+
+* every comparison ``a op b`` of a guard or invariant that reads a continuous variable
+  (or ``time``) is an *atom* with the event function ``h = a - b``; only the crossing
+  direction that can enable the guard (or falsify the invariant) counts, both for ``==``;
+* a crossing is bracketed by the signs of ``h`` at the ends of an accepted step and
+  located by ``brentq`` on the step's dense output to ``4 eps`` relative (as
+  ``solve_ivp``'s ``solve_event_equation``); ``max_step`` bounds the steps so that two
+  crossings cannot hide in one;
+* at the located instant the whole guard (or invariant) is evaluated, with each atom
+  that just crossed taking its value right after the crossing (``==`` its value at the
+  instant), the others with a tolerance ``event_tol``; an atom that starts a flow at its
+  boundary is disarmed until it leaves the ``event_tol`` band, so a restart never finds
+  the same root again.
+
+Policies: ``eager`` takes an edge as soon as it is enabled; ``lazy`` stays in a mode as
+long as the invariant allows and no urgency forbids time to pass. Jumps run their actions
+as the semantics page says (instance order, written order). Expressions are compiled once
+per mode and edge into Python closures (``to_callable``), never ``eval``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import logging
+import math
+import time as _time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any
+
+import numpy as np
+from scipy import integrate
+from scipy.optimize import brentq
+
+from hybrid.errors import AnalysisError
+from hybrid.expr import (
+    Available,
+    Binary,
+    BoolOp,
+    Call,
+    Compare,
+    Const,
+    Expr,
+    ExprWalker,
+    InMode,
+    Ite,
+    Unary,
+    Var,
+    free_vars,
+    pretty,
+)
+from hybrid.model import (
+    TIME,
+    Assign,
+    Automaton,
+    Delivery,
+    Edge,
+    Network,
+    Receive,
+    Send,
+    VarKind,
+)
+from hybrid.results import FORMAT_VERSION, Trace, json_value
+
+__all__ = [
+    "METHODS",
+    "STOP_REASONS",
+    "FinalState",
+    "ReplayResult",
+    "SimEvent",
+    "StateLayout",
+    "Trajectory",
+    "replay",
+    "simulate",
+    "to_callable",
+]
+
+log = logging.getLogger(__name__)
+
+#: The scipy solvers ``method`` may name.
+METHODS: Mapping[str, type] = {
+    "RK45": integrate.RK45,
+    "RK23": integrate.RK23,
+    "DOP853": integrate.DOP853,
+    "Radau": integrate.Radau,
+    "BDF": integrate.BDF,
+    "LSODA": integrate.LSODA,
+}
+#: Why a run stopped. ``until``: the time bound (or, for a replay, the end of the trace);
+#: ``deadlock``: time cannot pass and no jump is enabled; ``zeno``: too many jumps per unit
+#: of time; ``max_jumps``: the cap on jumps; ``infeasible``: a replayed trace failed.
+STOP_REASONS = ("until", "deadlock", "zeno", "max_jumps", "infeasible")
+POLICIES = ("eager", "lazy")
+CHOICES = ("order", "random")
+RECTANGULAR = ("midpoint", "random", "low", "high")
+
+_EPS = float(np.finfo(float).eps)
+
+Fn = Callable[[float, Sequence[float], Sequence[Any], Sequence[bool]], Any]
+
+
+# --- the expression compiler ------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class StateLayout:
+    """Where each variable lives: the continuous state vector, the discrete list, channel flags.
+
+    A compiled expression is called as ``fn(t, y, d, a)``: ``t`` model time, ``y`` the
+    continuous variables in ``continuous`` order, ``d`` the bool/int variables in
+    ``discrete`` order, ``a`` one flag per ``(channel, receiver)`` in ``available``.
+    """
+
+    continuous: tuple[str, ...]
+    discrete: tuple[str, ...] = ()
+    booleans: frozenset[str] = frozenset()
+    available: tuple[tuple[str, str], ...] = ()
+
+    @classmethod
+    def of(cls, network: Network) -> StateLayout:
+        """Lay out the variables and channel queues of ``network`` in declaration order."""
+        cont = tuple(v.name for v in network.variables if v.kind.continuous)
+        disc = tuple(v.name for v in network.variables if not v.kind.continuous)
+        bools = frozenset(v.name for v in network.variables if v.kind is VarKind.BOOL)
+        pairs = tuple((c.name, r) for c in network.channels for r in network.receivers(c.name))
+        return cls(cont, disc, bools, pairs)
+
+
+_Code = tuple[bool, Any]  # (is constant, value) or (False, closure)
+
+
+def _is_bool(expr: Expr, booleans: frozenset[str]) -> bool:
+    if isinstance(expr, Const):
+        return isinstance(expr.value, bool)
+    if isinstance(expr, Var):
+        return expr.name in booleans
+    if isinstance(expr, Unary):
+        return expr.op == "not"
+    if isinstance(expr, Ite):
+        return _is_bool(expr.then, booleans)
+    return isinstance(expr, (Compare, BoolOp, Available, InMode))
+
+
+def _numeric_compare(op: str, tol: float, f: Fn, g: Fn) -> Fn:
+    if op == "<":
+        return lambda t, y, d, a: f(t, y, d, a) - g(t, y, d, a) < tol
+    if op == "<=":
+        return lambda t, y, d, a: f(t, y, d, a) - g(t, y, d, a) <= tol
+    if op == ">":
+        return lambda t, y, d, a: f(t, y, d, a) - g(t, y, d, a) > -tol
+    if op == ">=":
+        return lambda t, y, d, a: f(t, y, d, a) - g(t, y, d, a) >= -tol
+    if op == "==":
+        return lambda t, y, d, a: abs(f(t, y, d, a) - g(t, y, d, a)) <= tol
+    return lambda t, y, d, a: abs(f(t, y, d, a) - g(t, y, d, a)) > tol
+
+
+def _fold_compare(op: str, tol: float, x: Any, z: Any, numeric: bool) -> bool:
+    if not numeric:
+        return (x == z) if op == "==" else (x != z)
+    diff = x - z
+    return {
+        "<": diff < tol,
+        "<=": diff <= tol,
+        ">": diff > -tol,
+        ">=": diff >= -tol,
+        "==": abs(diff) <= tol,
+        "!=": abs(diff) > tol,
+    }[op]
+
+
+_UNARY_FUNCS: dict[str, Callable[[float], float]] = {
+    "abs": abs,
+    "sqrt": math.sqrt,
+    "exp": math.exp,
+    "log": math.log,
+    "sin": math.sin,
+    "cos": math.cos,
+    "tan": math.tan,
+}
+
+
+class _Compiler(ExprWalker[_Code]):
+    """Turn an expression into a closure ``fn(t, y, d, a)``, folding constant parts."""
+
+    def __init__(self, layout: StateLayout, tolerance: float = 0.0) -> None:
+        self._cont = {n: i for i, n in enumerate(layout.continuous)}
+        self._disc = {n: i for i, n in enumerate(layout.discrete)}
+        self._avail = {p: i for i, p in enumerate(layout.available)}
+        self._bools = layout.booleans
+        self._tol = tolerance
+
+    def compile(self, expr: Expr) -> Fn:
+        is_const, payload = self.walk(expr)
+        if is_const:
+            value = payload
+            return lambda t, y, d, a: value
+        fn: Fn = payload
+        return fn
+
+    def _fn(self, code: _Code) -> Fn:
+        if code[0]:
+            value = code[1]
+            return lambda t, y, d, a: value
+        fn: Fn = code[1]
+        return fn
+
+    def walk_const(self, expr: Const) -> _Code:
+        value = expr.value
+        return True, (value if isinstance(value, bool) else float(value))
+
+    def walk_var(self, expr: Var) -> _Code:
+        name = expr.name
+        if name == TIME:
+            return False, lambda t, y, d, a: t
+        if name in self._cont:
+            i = self._cont[name]
+            return False, lambda t, y, d, a: y[i]
+        if name in self._disc:
+            j = self._disc[name]
+            return False, lambda t, y, d, a: d[j]
+        msg = f"variable '{name}' is not a variable of the network; check its instance prefix"
+        raise AnalysisError(msg, expr.span)
+
+    def walk_unary(self, expr: Unary) -> _Code:
+        is_const, inner = self.walk(expr.operand)
+        if expr.op == "not":
+            if is_const:
+                return True, not inner
+            f = inner
+            return False, lambda t, y, d, a: not f(t, y, d, a)
+        if is_const:
+            return True, -inner
+        f = inner
+        return False, lambda t, y, d, a: -f(t, y, d, a)
+
+    def walk_binary(self, expr: Binary) -> _Code:
+        left = self.walk(expr.left)
+        right = self.walk(expr.right)
+        op = expr.op
+        if left[0] and right[0]:
+            try:
+                return True, _arith(op, left[1], right[1])
+            except (ZeroDivisionError, ValueError, OverflowError) as exc:
+                raise AnalysisError(f"cannot evaluate '{pretty(expr)}': {exc}", expr.span) from None
+        if op == "^" and right[0] and right[1] == 2.0:
+            f = left[1]
+
+            def square(t: float, y: Sequence[float], d: Sequence[Any], a: Sequence[bool]) -> float:
+                v = f(t, y, d, a)
+                return v * v  # type: ignore[no-any-return]
+
+            return False, square
+        if left[0]:
+            c, g = left[1], right[1]
+            if op == "+":
+                return False, lambda t, y, d, a: c + g(t, y, d, a)
+            if op == "-":
+                return False, lambda t, y, d, a: c - g(t, y, d, a)
+            if op == "*":
+                return False, lambda t, y, d, a: c * g(t, y, d, a)
+            if op == "/":
+                return False, lambda t, y, d, a: c / g(t, y, d, a)
+            return False, lambda t, y, d, a: math.pow(c, g(t, y, d, a))
+        if right[0]:
+            f, c = left[1], right[1]
+            if op == "+":
+                return False, lambda t, y, d, a: f(t, y, d, a) + c
+            if op == "-":
+                return False, lambda t, y, d, a: f(t, y, d, a) - c
+            if op == "*":
+                return False, lambda t, y, d, a: f(t, y, d, a) * c
+            if op == "/":
+                if c == 0:
+                    raise AnalysisError(f"division by zero in '{pretty(expr)}'", expr.span)
+                inv = 1.0 / c
+                return False, lambda t, y, d, a: f(t, y, d, a) * inv
+            return False, lambda t, y, d, a: math.pow(f(t, y, d, a), c)
+        f, g = left[1], right[1]
+        if op == "+":
+            return False, lambda t, y, d, a: f(t, y, d, a) + g(t, y, d, a)
+        if op == "-":
+            return False, lambda t, y, d, a: f(t, y, d, a) - g(t, y, d, a)
+        if op == "*":
+            return False, lambda t, y, d, a: f(t, y, d, a) * g(t, y, d, a)
+        if op == "/":
+            return False, lambda t, y, d, a: f(t, y, d, a) / g(t, y, d, a)
+        return False, lambda t, y, d, a: math.pow(f(t, y, d, a), g(t, y, d, a))
+
+    def walk_compare(self, expr: Compare) -> _Code:
+        numeric = not _is_bool(expr.left, self._bools)
+        left = self.walk(expr.left)
+        right = self.walk(expr.right)
+        tol = self._tol if numeric else 0.0
+        if left[0] and right[0]:
+            return True, _fold_compare(expr.op, tol, left[1], right[1], numeric)
+        f, g = self._fn(left), self._fn(right)
+        if not numeric:
+            if expr.op == "==":
+                return False, lambda t, y, d, a: f(t, y, d, a) == g(t, y, d, a)
+            return False, lambda t, y, d, a: f(t, y, d, a) != g(t, y, d, a)
+        return False, _numeric_compare(expr.op, tol, f, g)
+
+    def walk_boolop(self, expr: BoolOp) -> _Code:
+        codes = [self.walk(o) for o in expr.operands]
+        is_and = expr.op == "and"
+        consts = [c[1] for c in codes if c[0]]
+        if is_and and any(v is False for v in consts):
+            return True, False
+        if not is_and and any(v is True for v in consts):
+            return True, True
+        fns = [c[1] for c in codes if not c[0]]
+        if not fns:
+            return True, is_and
+        if len(fns) == 1:
+            return False, fns[0]
+        if len(fns) == 2:
+            f, g = fns
+            if is_and:
+                return False, lambda t, y, d, a: bool(f(t, y, d, a)) and bool(g(t, y, d, a))
+            return False, lambda t, y, d, a: bool(f(t, y, d, a)) or bool(g(t, y, d, a))
+        parts = tuple(fns)
+        if is_and:
+
+            def all_of(t: float, y: Sequence[float], d: Sequence[Any], a: Sequence[bool]) -> bool:
+                for p in parts:
+                    if not p(t, y, d, a):
+                        return False
+                return True
+
+            return False, all_of
+
+        def any_of(t: float, y: Sequence[float], d: Sequence[Any], a: Sequence[bool]) -> bool:
+            for p in parts:
+                if p(t, y, d, a):
+                    return True
+            return False
+
+        return False, any_of
+
+    def walk_ite(self, expr: Ite) -> _Code:
+        cond = self.walk(expr.cond)
+        then = self.walk(expr.then)
+        orelse = self.walk(expr.orelse)
+        if cond[0]:
+            return then if cond[1] else orelse
+        c, f, g = cond[1], self._fn(then), self._fn(orelse)
+        return False, lambda t, y, d, a: f(t, y, d, a) if c(t, y, d, a) else g(t, y, d, a)
+
+    def walk_call(self, expr: Call) -> _Code:
+        codes = [self.walk(arg) for arg in expr.args]
+        name = expr.func
+        if all(c[0] for c in codes):
+            values = [c[1] for c in codes]
+            try:
+                if name == "min":
+                    return True, min(values)
+                if name == "max":
+                    return True, max(values)
+                return True, _UNARY_FUNCS[name](values[0])
+            except (ValueError, OverflowError) as exc:
+                raise AnalysisError(f"cannot evaluate '{pretty(expr)}': {exc}", expr.span) from None
+        fns = tuple(self._fn(c) for c in codes)
+        if name in ("min", "max"):
+            pick = min if name == "min" else max
+            if len(fns) == 2:
+                f, g = fns
+                return False, lambda t, y, d, a: pick(f(t, y, d, a), g(t, y, d, a))
+            return False, lambda t, y, d, a: pick([h(t, y, d, a) for h in fns])
+        func = _UNARY_FUNCS[name]
+        f = fns[0]
+        return False, lambda t, y, d, a: func(f(t, y, d, a))
+
+    def walk_available(self, expr: Available) -> _Code:
+        key = (expr.channel, expr.receiver)
+        if key not in self._avail:
+            return True, False
+        k = self._avail[key]
+        return False, lambda t, y, d, a: a[k]
+
+    def walk_inmode(self, expr: InMode) -> _Code:
+        msg = f"'{expr.automaton}.{expr.mode}' tests a mode; the simulator evaluates modes only in properties"
+        raise AnalysisError(msg, expr.span)
+
+
+def _arith(op: str, x: float, z: float) -> float:
+    if op == "+":
+        return x + z
+    if op == "-":
+        return x - z
+    if op == "*":
+        return x * z
+    if op == "/":
+        return x / z
+    return math.pow(x, z)
+
+
+def to_callable(expr: Expr, layout: StateLayout, *, tolerance: float = 0.0) -> Fn:
+    """Compile ``expr`` into a closure ``fn(t, y, d, a)`` over the state laid out by ``layout``.
+
+    Comparisons of numbers hold within ``tolerance`` (``a <= b`` is ``a - b <= tolerance``,
+    ``a == b`` is ``abs(a - b) <= tolerance``). Constant sub-expressions are folded once.
+
+    Raises
+    ------
+    AnalysisError
+        The expression reads an unknown variable, divides a constant by zero, or tests a mode.
+
+    Examples
+    --------
+    >>> from hybrid.expr import Binary, Const, Var
+    >>> f = to_callable(Binary("*", Const(2), Var("x")), StateLayout(("x",)))
+    >>> f(0.0, [1.5], [], [])
+    3.0
+    """
+    return _Compiler(layout, tolerance).compile(expr)
+
+
+# --- atoms: comparisons that can change truth during a flow -----------------------------
+
+
+def _reads_continuous(expr: Expr, continuous: frozenset[str]) -> bool:
+    return any(n in continuous or n == TIME for n in free_vars(expr))
+
+
+def _collect_atoms(
+    expr: Expr, continuous: frozenset[str], booleans: frozenset[str], goal: bool
+) -> list[tuple[Compare, bool, bool]]:
+    """Return ``(atom, rising, falling)``: which crossings of ``h = left - right`` can move
+    ``expr`` towards ``goal`` (True for guards, False for invariants)."""
+    found: list[tuple[Compare, bool, bool]] = []
+
+    def visit(e: Expr, polarity: int) -> None:
+        if isinstance(e, BoolOp):
+            for o in e.operands:
+                visit(o, polarity)
+        elif isinstance(e, Unary):
+            visit(e.operand, -polarity if e.op == "not" else 0)
+        elif isinstance(e, Compare):
+            if not _is_bool(e.left, booleans):
+                if _reads_continuous(e, continuous):
+                    found.append((e, *_directions(e.op, polarity, goal)))
+                for c in (e.left, e.right):
+                    visit(c, 0)
+            else:
+                visit(e.left, 0)
+                visit(e.right, 0)
+        elif isinstance(e, Ite):
+            visit(e.cond, 0)
+            visit(e.then, polarity)
+            visit(e.orelse, polarity)
+        elif isinstance(e, (Binary, Call)):
+            for c in e.args if isinstance(e, Call) else (e.left, e.right):
+                visit(c, 0)
+
+    visit(expr, 1)
+    return found
+
+
+def _directions(op: str, polarity: int, goal: bool) -> tuple[bool, bool]:
+    if op in ("==", "!=") or polarity == 0:
+        return True, True
+    want_true = (polarity > 0) == goal
+    becomes_true_rising = op in (">", ">=")
+    rising = becomes_true_rising == want_true
+    return rising, not rising
+
+
+def _atom_value_after(op: str, post: int) -> bool:
+    """Truth of ``h op 0`` just after ``h`` crossed zero towards the sign ``post``."""
+    if op in ("<", "<="):
+        return post < 0
+    if op in (">", ">="):
+        return post > 0
+    return op == "!="
+
+
+def _replace_nodes(expr: Expr, mapping: Mapping[Expr, Expr]) -> Expr:
+    if expr in mapping:
+        return mapping[expr]
+    if isinstance(expr, Unary):
+        return Unary(expr.op, _replace_nodes(expr.operand, mapping))
+    if isinstance(expr, Binary):
+        return Binary(expr.op, _replace_nodes(expr.left, mapping), _replace_nodes(expr.right, mapping))
+    if isinstance(expr, Compare):
+        return Compare(expr.op, _replace_nodes(expr.left, mapping), _replace_nodes(expr.right, mapping))
+    if isinstance(expr, BoolOp):
+        return BoolOp(expr.op, tuple(_replace_nodes(o, mapping) for o in expr.operands))
+    if isinstance(expr, Ite):
+        return Ite(
+            _replace_nodes(expr.cond, mapping),
+            _replace_nodes(expr.then, mapping),
+            _replace_nodes(expr.orelse, mapping),
+        )
+    if isinstance(expr, Call):
+        return Call(expr.func, tuple(_replace_nodes(a, mapping) for a in expr.args))
+    return expr
+
+
+class _Atom:
+    __slots__ = ("node", "h", "rising", "falling", "reads")
+
+    def __init__(self, node: Compare, h: Fn, rising: bool, falling: bool, reads: frozenset[str]) -> None:
+        self.node = node
+        self.h = h
+        self.rising = rising
+        self.falling = falling
+        self.reads = reads
+
+
+# --- compiled network -------------------------------------------------------------------
+
+
+class _Predicate:
+    """A guard or an invariant, compiled once, with variants for atoms that just crossed."""
+
+    __slots__ = ("expr", "fn", "nodes", "role", "_variants", "_compiler")
+
+    def __init__(self, expr: Expr, role: str, compiler: _Compiler, nodes: frozenset[Compare]) -> None:
+        self.expr = expr
+        self.role = role
+        self.fn = compiler.compile(expr)
+        self.nodes = nodes
+        self._variants: dict[frozenset[tuple[Compare, bool]], Fn] = {}
+        self._compiler = compiler
+
+    def at(self, crossed: Mapping[Compare, int]) -> Fn:
+        """Return the closure with each just-crossed atom replaced by its value after the crossing."""
+        if not crossed or not self.nodes:
+            return self.fn
+        items = []
+        for node in self.nodes:
+            post = crossed.get(node)
+            if post is not None:
+                value = True if (self.role == "guard" and node.op == "==") else _atom_value_after(node.op, post)
+                items.append((node, value))
+        if not items:
+            return self.fn
+        key = frozenset(items)
+        fn = self._variants.get(key)
+        if fn is None:
+            fn = self._compiler.compile(_replace_nodes(self.expr, {n: Const(v) for n, v in items}))
+            self._variants[key] = fn
+        return fn
+
+
+class _ModeCode:
+    __slots__ = ("name", "urgent", "invariant", "const_rates", "var_rates", "rect")
+
+    def __init__(self) -> None:
+        self.name = ""
+        self.urgent = False
+        self.invariant: _Predicate | None = None
+        self.const_rates: list[tuple[int, float]] = []
+        self.var_rates: list[tuple[int, Fn]] = []
+        self.rect: list[tuple[int, Fn, Fn]] = []
+
+
+class _EdgeCode:
+    __slots__ = ("inst", "index", "edge", "guard", "actions", "assigned")
+
+    def __init__(self, inst: int, index: int, edge: Edge) -> None:
+        self.inst = inst
+        self.index = index
+        self.edge = edge
+        self.guard: _Predicate | None = None
+        self.actions: list[tuple[Any, ...]] = []
+        self.assigned: frozenset[str] = frozenset()
+
+
+class _Jump:
+    __slots__ = ("parts", "label", "urgent", "key")
+
+    def __init__(self, parts: tuple[_EdgeCode, ...], label: str | None) -> None:
+        self.parts = parts
+        self.label = label
+        self.urgent = any(p.edge.urgent for p in parts)
+        self.key = (not self.urgent, *((p.inst, p.index) for p in parts))
+
+
+class _Product:
+    __slots__ = ("key", "urgent", "jumps", "invariants", "base", "var_rates", "rect", "eager", "lazy", "urgent_jumps")
+
+    def __init__(self) -> None:
+        self.key: tuple[int, ...] = ()
+        self.urgent = False
+        self.jumps: list[_Jump] = []
+        self.urgent_jumps = False
+        self.invariants: list[tuple[int, _Predicate]] = []
+        self.base: np.ndarray = np.zeros(0)
+        self.var_rates: list[tuple[int, Fn]] = []
+        self.rect: list[tuple[int, int]] = []  # (variable index, instance)
+        self.eager: list[_Atom] = []
+        self.lazy: list[_Atom] = []
+
+
+class _State:
+    """The full state of a run; mutable, private to a run."""
+
+    __slots__ = ("t", "y", "d", "modes", "queues", "a", "rect", "crossed")
+
+    def __init__(self) -> None:
+        self.t = 0.0
+        self.y: list[float] = []
+        self.d: list[Any] = []
+        self.modes: list[int] = []
+        self.queues: dict[tuple[str, str], tuple[tuple[Any, float, float, str], ...]] = {}
+        self.a: list[bool] = []
+        self.rect: dict[int, float] = {}
+        #: atoms that crossed zero at ``t`` and the sign they crossed to
+        self.crossed: dict[Compare, int] = {}
+
+    def copy(self) -> _State:
+        s = _State()
+        s.t, s.y, s.d, s.modes = self.t, list(self.y), list(self.d), list(self.modes)
+        s.queues, s.a, s.rect, s.crossed = dict(self.queues), list(self.a), dict(self.rect), dict(self.crossed)
+        return s
+
+
+class _Outcome:
+    __slots__ = ("y", "d", "queues", "a", "sent", "received", "assigned", "pending")
+
+    def __init__(self) -> None:
+        self.y: list[float] = []
+        self.d: list[Any] = []
+        self.queues: dict[tuple[str, str], tuple[tuple[Any, float, float, str], ...]] = {}
+        self.a: list[bool] = []
+        self.sent: list[tuple[str, str, Any]] = []
+        self.received: list[tuple[str, str, Any]] = []
+        self.assigned: set[str] = set()
+        #: delayed messages sent by this jump, their arrival still to be drawn
+        self.pending: list[tuple[tuple[str, str], int]] = []
+
+
+class _Engine:
+    """The network compiled for simulation: per-mode flows, per-edge guards and actions."""
+
+    def __init__(
+        self,
+        network: Network,
+        *,
+        tolerance: float,
+        rng: np.random.Generator,
+        rectangular: str = "midpoint",
+        rates: Mapping[str, str | float] | None = None,
+        delivery_delay: float | None = None,
+        optimistic_delay: bool = False,
+    ) -> None:
+        self.network = network
+        #: replay: a delayed message arrives when it is received (at most max_delay after sending)
+        self.optimistic_delay = optimistic_delay
+        self.layout = StateLayout.of(network)
+        self.tol = tolerance
+        self.rng = rng
+        self.rectangular = rectangular
+        self.rates = dict(rates or {})
+        self.delivery_delay = delivery_delay
+        self.compiler = _Compiler(self.layout, tolerance)
+        self.raw = _Compiler(self.layout, 0.0)
+        lay = self.layout
+        self.cidx = {n: i for i, n in enumerate(lay.continuous)}
+        self.didx = {n: i for i, n in enumerate(lay.discrete)}
+        self.aidx = {p: i for i, p in enumerate(lay.available)}
+        self.n = max(1, len(lay.continuous))  # a dummy slot keeps the solvers happy without variables
+        self.cont_set = frozenset(lay.continuous)
+        self.instances = network.automata
+        self.inst_index = {a.name: i for i, a in enumerate(self.instances)}
+        self.mode_index = [{m.name: j for j, m in enumerate(a.modes)} for a in self.instances]
+        self.channels = {c.name: c for c in network.channels}
+        self.kinds = {v.name: v for v in network.variables}
+        self._atoms: dict[Compare, tuple[Fn, frozenset[str]]] = {}
+        self.modes: list[list[_ModeCode]] = [[self._mode(a, m.name) for m in a.modes] for a in self.instances]
+        self.edges: list[list[_EdgeCode]] = [
+            [self._edge(i, k, e) for k, e in enumerate(a.edges)] for i, a in enumerate(self.instances)
+        ]
+        self.participants: dict[str, tuple[int, ...]] = {
+            label: tuple(i for i, a in enumerate(self.instances) if label in a.alphabet)
+            for label in sorted(network.labels)
+        }
+        self.edges_from: list[list[list[_EdgeCode]]] = [
+            [[ec for ec in self.edges[i] if ec.edge.source == m.name] for m in a.modes]
+            for i, a in enumerate(self.instances)
+        ]
+        self._products: dict[tuple[int, ...], _Product] = {}
+
+    # compilation ------------------------------------------------------------------------
+
+    def _predicate(self, expr: Expr, role: str) -> tuple[_Predicate, list[tuple[Compare, bool, bool]]]:
+        found = _collect_atoms(expr, self.cont_set, self.layout.booleans, goal=(role == "guard"))
+        nodes = frozenset(n for n, _, _ in found)
+        return _Predicate(expr, role, self.compiler, nodes), found
+
+    def _mode(self, automaton: Automaton, name: str) -> _ModeCode:
+        mode = automaton.mode(name)
+        code = _ModeCode()
+        code.name = name
+        code.urgent = mode.urgent
+        for flow in mode.flows:
+            i = self.cidx[flow.variable]
+            if flow.rate_max is not None:
+                code.rect.append((i, self.compiler.compile(flow.rate), self.compiler.compile(flow.rate_max)))
+                continue
+            is_const, payload = self.raw.walk(flow.rate)
+            if is_const:
+                code.const_rates.append((i, float(payload)))
+            else:
+                code.var_rates.append((i, payload))
+        if mode.invariant != Const(True):
+            code.invariant = self._predicate(mode.invariant, "invariant")[0]
+        return code
+
+    def _edge(self, inst: int, index: int, edge: Edge) -> _EdgeCode:
+        code = _EdgeCode(inst, index, edge)
+        code.guard = self._predicate(edge.guard, "guard")[0]
+        owner = self.instances[inst].name
+        assigned: set[str] = set()
+        for action in edge.actions:
+            if isinstance(action, Assign):
+                code.actions.append(("assign", self._target(action.variable), self.raw.compile(action.value)))
+                assigned.add(action.variable)
+            elif isinstance(action, Receive):
+                code.actions.append(("receive", (action.channel, owner), self._target(action.variable)))
+                assigned.add(action.variable)
+            else:
+                channel = self.channels[action.channel]
+                receivers = tuple(
+                    (action.channel, r)
+                    for r in self.network.receivers(action.channel)
+                    if not (channel.broadcast and r == owner)
+                )
+                code.actions.append(("send", action.channel, self.raw.compile(action.value), receivers))
+        code.assigned = frozenset(assigned)
+        return code
+
+    def _target(self, name: str) -> tuple[Any, ...]:
+        var = self.kinds[name]
+        if var.kind.continuous:
+            return ("y", self.cidx[name], var.kind, None, None)
+        lower = float(var.lower) if var.lower is not None else None
+        upper = float(var.upper) if var.upper is not None else None
+        return ("d", self.didx[name], var.kind, lower, upper)
+
+    def atom(self, node: Compare, rising: bool, falling: bool) -> _Atom:
+        cached = self._atoms.get(node)
+        if cached is None:
+            cached = (self.raw.compile(Binary("-", node.left, node.right)), free_vars(node))
+            self._atoms[node] = cached
+        return _Atom(node, cached[0], rising, falling, cached[1])
+
+    def product(self, key: tuple[int, ...]) -> _Product:
+        """Return the product mode ``key`` (a mode index per instance), built once."""
+        prod = self._products.get(key)
+        if prod is not None:
+            return prod
+        prod = _Product()
+        prod.key = key
+        codes = [self.modes[i][j] for i, j in enumerate(key)]
+        prod.urgent = any(c.urgent for c in codes)
+        base = np.zeros(self.n)
+        for i, code in enumerate(codes):
+            for k, rate in code.const_rates:
+                base[k] = rate
+            prod.var_rates.extend(code.var_rates)
+            prod.rect.extend((k, i) for k, _, _ in code.rect)
+            if code.invariant is not None:
+                prod.invariants.append((i, code.invariant))
+        prod.base = base
+        jumps: list[_Jump] = []
+        for i, j in enumerate(key):
+            jumps.extend(_Jump((ec,), None) for ec in self.edges_from[i][j] if ec.edge.label is None)
+        for label, members in self.participants.items():
+            choices = []
+            for i in members:
+                here = [ec for ec in self.edges_from[i][key[i]] if ec.edge.label == label]
+                if not here:
+                    break
+                choices.append(here)
+            else:
+                jumps.extend(_Jump(parts, label) for parts in itertools.product(*choices))
+        jumps.sort(key=lambda jump: jump.key)
+        prod.jumps = jumps
+        prod.urgent_jumps = any(jump.urgent for jump in jumps)
+        eager: dict[Compare, list[bool]] = {}
+        lazy: dict[Compare, list[bool]] = {}
+
+        def add(table: dict[Compare, list[bool]], found: Iterable[tuple[Compare, bool, bool]]) -> None:
+            for node, rising, falling in found:
+                entry = table.setdefault(node, [False, False])
+                entry[0] |= rising
+                entry[1] |= falling
+
+        for _, pred in prod.invariants:
+            found = _collect_atoms(pred.expr, self.cont_set, self.layout.booleans, goal=False)
+            add(eager, found)
+            add(lazy, found)
+        seen: set[int] = set()
+        for jump in jumps:
+            for ec in jump.parts:
+                if id(ec) in seen or ec.guard is None:
+                    continue
+                seen.add(id(ec))
+                found = _collect_atoms(ec.guard.expr, self.cont_set, self.layout.booleans, goal=True)
+                add(eager, found)
+                if jump.urgent:
+                    add(lazy, found)
+        prod.eager = [self.atom(n, r, f) for n, (r, f) in eager.items()]
+        prod.lazy = [self.atom(n, r, f) for n, (r, f) in lazy.items()]
+        self._products[key] = prod
+        return prod
+
+    # state ------------------------------------------------------------------------------
+
+    def initial_state(self, choose: str, overrides: Mapping[str, Any] | None = None) -> _State:
+        """Start every instance in its initial mode; ranged initial values per ``choose``."""
+        st = _State()
+        st.modes = [self.mode_index[i][a.initial] for i, a in enumerate(self.instances)]
+        st.y = [0.0] * self.n
+        st.d = [None] * len(self.layout.discrete)
+        overrides = dict(overrides or {})
+        for var in self.network.variables:
+            if var.name in overrides:
+                value: Any = overrides.pop(var.name)
+            elif var.initial_low is None:
+                value = False if var.kind is VarKind.BOOL else (var.lower if var.lower is not None else 0)
+                log.info("variable %s has no initial value; starting at %s", var.name, value)
+            elif var.initial_low == var.initial_high or var.kind is VarKind.BOOL:
+                value = var.initial_low
+            else:
+                low, high = float(var.initial_low), float(var.initial_high)  # type: ignore[arg-type]
+                if choose == "random":
+                    value = float(self.rng.uniform(low, high))
+                    if var.kind is VarKind.INT:
+                        value = int(self.rng.integers(int(math.ceil(low)), int(math.floor(high)) + 1))
+                elif choose == "low":
+                    value = low
+                elif choose == "high":
+                    value = high
+                else:
+                    value = (low + high) / 2
+                    if var.kind is VarKind.INT:
+                        value = math.floor(value)
+            self._store(st, var.name, value)
+        if overrides:
+            raise AnalysisError(f"initial value for unknown variable(s) {', '.join(sorted(overrides))}")
+        st.a = [False] * len(self.layout.available)
+        for i in range(len(self.instances)):
+            self.enter(st, i)
+        return st
+
+    def _store(self, st: _State, name: str, value: Any) -> None:
+        var = self.kinds[name]
+        if var.kind.continuous:
+            st.y[self.cidx[name]] = float(value)
+        elif var.kind is VarKind.BOOL:
+            st.d[self.didx[name]] = bool(value)
+        else:
+            st.d[self.didx[name]] = int(round(float(value)))
+
+    def enter(self, st: _State, inst: int) -> None:
+        """Choose the constant rates of ``inst``'s rectangular flows for its new dwell."""
+        code = self.modes[inst][st.modes[inst]]
+        for k, lo_fn, hi_fn in code.rect:
+            lo = float(lo_fn(st.t, st.y, st.d, st.a))
+            hi = float(hi_fn(st.t, st.y, st.d, st.a))
+            if hi < lo:
+                lo, hi = hi, lo
+            how = self.rates.get(self.layout.continuous[k], self.rectangular)
+            if isinstance(how, (int, float, Fraction)) and not isinstance(how, bool):
+                rate = min(max(float(how), lo), hi)
+            elif how == "random":
+                rate = float(self.rng.uniform(lo, hi))
+            elif how == "low":
+                rate = lo
+            elif how == "high":
+                rate = hi
+            else:
+                rate = (lo + hi) / 2
+            st.rect[k] = rate
+
+    def refresh_available(self, st: _State) -> None:
+        """Recompute the ``available`` flags from the queues at time ``st.t``."""
+        limit = st.t + self.tol
+        for pair, k in self.aidx.items():
+            st.a[k] = any(m[1] <= limit for m in st.queues.get(pair, ()))
+
+    def waiting(self, st: _State) -> tuple[str, str] | None:
+        """Return a (channel, receiver) with an arrived message (time cannot pass), if any."""
+        limit = st.t + self.tol
+        for pair, queue in st.queues.items():
+            if self.optimistic_delay and self.channels[pair[0]].delivery is Delivery.DELAYED:
+                continue
+            if any(m[1] <= limit for m in queue):
+                return pair
+        return None
+
+    def next_arrival(self, st: _State) -> float:
+        times = [m[1] for q in st.queues.values() for m in q if m[1] > st.t + self.tol]
+        return min(times) if times else math.inf
+
+    # jumps ------------------------------------------------------------------------------
+
+    def try_jump(self, jump: _Jump, st: _State, why: list[str] | None = None) -> _Outcome | None:
+        """Return the effect of ``jump`` from ``st``, or ``None`` when it is not enabled."""
+        t, y, d, a = st.t, st.y, st.d, st.a
+        for ec in jump.parts:
+            assert ec.guard is not None
+            if not ec.guard.at(st.crossed)(t, y, d, a):
+                if why is not None:
+                    why.append(
+                        f"the guard of {self.instances[ec.inst].name}'s {ec.edge.source} -> "
+                        f"{ec.edge.target} ({pretty(ec.edge.guard)}) is false"
+                    )
+                return None
+        out = _Outcome()
+        y2, d2, a2 = list(y), list(d), list(a)
+        queues = dict(st.queues)
+        for ec in jump.parts:
+            owner = self.instances[ec.inst].name
+            for action in ec.actions:
+                kind = action[0]
+                if kind == "assign":
+                    target, fn = action[1], action[2]
+                    value = fn(t, y2, d2, a2)
+                    if not self._assign(target, value, y2, d2, why, owner):
+                        return None
+                elif kind == "receive":
+                    pair, target = action[1], action[2]
+                    queue = queues.get(pair, ())
+                    pos = next((p for p, m in enumerate(queue) if m[1] <= t + self.tol), None)
+                    if pos is None:
+                        if why is not None:
+                            why.append(f"{owner} receives on '{pair[0]}' but no message is available")
+                        return None
+                    message = queue[pos]
+                    queues[pair] = queue[:pos] + queue[pos + 1 :]
+                    self._flag(pair, queues, a2, t)
+                    if not self._assign(target, message[0], y2, d2, why, owner):
+                        return None
+                    out.received.append((pair[0], owner, message[0]))
+                else:
+                    name, fn, receivers = action[1], action[2], action[3]
+                    value = fn(t, y2, d2, a2)
+                    channel = self.channels[name]
+                    value = _message_value(channel.message_type, value)
+                    for pair in receivers:
+                        queue = queues.get(pair, ())
+                        if len(queue) >= channel.capacity:
+                            if why is not None:
+                                why.append(f"the queue of '{name}' for {pair[1]} is full")
+                            return None
+                        immediate = channel.delivery is Delivery.IMMEDIATE or self.optimistic_delay
+                        queues[pair] = (*queue, (value, t if immediate else math.inf, t, owner))
+                        if immediate:
+                            self._flag(pair, queues, a2, t)
+                        else:
+                            out.pending.append((pair, len(queue)))
+                    out.sent.append((name, owner, value))
+            out.assigned |= ec.assigned
+        out.y, out.d, out.a, out.queues = y2, d2, a2, queues
+        return out
+
+    def _flag(self, pair: tuple[str, str], queues: Mapping[tuple[str, str], Any], a: list[bool], t: float) -> None:
+        k = self.aidx.get(pair)
+        if k is not None:
+            a[k] = any(m[1] <= t + self.tol for m in queues.get(pair, ()))
+
+    def _assign(
+        self, target: tuple[Any, ...], value: Any, y: list[float], d: list[Any], why: list[str] | None, owner: str
+    ) -> bool:
+        space, index, kind, lower, upper = target
+        if space == "y":
+            y[index] = float(value)
+            return True
+        if kind is VarKind.BOOL:
+            d[index] = bool(value)
+            return True
+        number = float(value)
+        rounded = round(number)
+        name = self.layout.discrete[index]
+        if abs(number - rounded) > 1e-9:
+            if why is not None:
+                why.append(f"{owner} assigns {number} to the int '{name}'")
+            return False
+        if (lower is not None and rounded < lower) or (upper is not None and rounded > upper):
+            if why is not None:
+                why.append(f"{owner} would put '{name}' = {rounded} outside its domain")
+            return False
+        d[index] = int(rounded)
+        return True
+
+    def commit(self, jump: _Jump, out: _Outcome, st: _State) -> None:
+        """Make ``out`` the new state: modes, values, queues; draw delays; re-enter modes."""
+        queues = out.queues
+        for pair, pos in out.pending:
+            queue = list(queues[pair])
+            value, _, sent_at, sender = queue[pos]
+            queue[pos] = (value, st.t + self.delay(pair[0]), sent_at, sender)
+            queues[pair] = tuple(queue)
+        st.y, st.d, st.a, st.queues = out.y, out.d, out.a, queues
+        for ec in jump.parts:
+            st.modes[ec.inst] = self.mode_index[ec.inst][ec.edge.target]
+        for ec in jump.parts:
+            self.enter(st, ec.inst)
+        assigned = out.assigned
+        st.crossed = {n: s for n, s in st.crossed.items() if not (self._atoms[n][1] & assigned)}
+        self.refresh_available(st)
+
+    def delay(self, channel: str) -> float:
+        """The transit time of a message sent now on delayed ``channel``."""
+        ch = self.channels[channel]
+        bound = float(ch.max_delay) if ch.max_delay is not None else None
+        if self.delivery_delay is not None:
+            if bound is not None and self.delivery_delay > bound + self.tol:
+                msg = (
+                    f"the delivery delay {self.delivery_delay} exceeds the maximum delay {bound} of "
+                    f"channel '{channel}'; choose a smaller delay"
+                )
+                raise AnalysisError(msg)
+            return self.delivery_delay
+        return float(self.rng.uniform(0.0, bound if bound is not None else 1.0))
+
+    def describe_block(self, st: _State, prod: _Product) -> str | None:
+        """Say why time cannot pass in ``st`` (urgency, a waiting message, an invariant), or None."""
+        if prod.urgent:
+            names = [self.instances[i].name for i, j in enumerate(prod.key) if self.modes[i][j].urgent]
+            return f"time is blocked: {', '.join(names)} in an urgent mode"
+        pair = self.waiting(st)
+        if pair is not None:
+            return f"time is blocked: a message waits on '{pair[0]}' for {pair[1]}"
+        for i, pred in prod.invariants:
+            if not pred.at(st.crossed)(st.t, st.y, st.d, st.a):
+                a = self.instances[i]
+                mode = a.modes[prod.key[i]].name
+                return f"the invariant of {a.name} in {mode} ({pretty(pred.expr)}) would be violated"
+        return None
+
+    def enabled(self, prod: _Product, st: _State) -> list[tuple[_Jump, _Outcome]]:
+        found = []
+        for jump in prod.jumps:
+            out = self.try_jump(jump, st)
+            if out is not None:
+                found.append((jump, out))
+        return found
+
+    def first_enabled(self, prod: _Product, st: _State, urgent_only: bool = False) -> tuple[_Jump, _Outcome] | None:
+        for jump in prod.jumps:
+            if urgent_only and not jump.urgent:
+                break
+            out = self.try_jump(jump, st)
+            if out is not None:
+                return jump, out
+        return None
+
+    def mode_names(self, st: _State) -> tuple[tuple[str, str], ...]:
+        return tuple((a.name, a.modes[st.modes[i]].name) for i, a in enumerate(self.instances))
+
+    def valuation(self, st: _State) -> tuple[tuple[str, Any], ...]:
+        out: list[tuple[str, Any]] = []
+        for var in self.network.variables:
+            if var.kind.continuous:
+                out.append((var.name, st.y[self.cidx[var.name]]))
+            else:
+                out.append((var.name, st.d[self.didx[var.name]]))
+        return tuple(out)
+
+    def rhs_parts(self, prod: _Product, st: _State) -> tuple[np.ndarray, list[tuple[int, Fn]]]:
+        base = prod.base.copy()
+        for k, _ in prod.rect:
+            base[k] = st.rect[k]
+        return base, prod.var_rates
+
+
+def _message_value(kind: VarKind, value: Any) -> Any:
+    if kind is VarKind.BOOL:
+        return bool(value)
+    if kind is VarKind.INT:
+        return int(round(float(value)))
+    return float(value)
+
+
+# --- integration ------------------------------------------------------------------------
+
+
+class _Uniform:
+    """An exact 'solver' for constant rates, with the ``OdeSolver`` stepping interface."""
+
+    def __init__(self, rates: np.ndarray, t0: float, y0: np.ndarray, t_bound: float, max_step: float) -> None:
+        self.rates = rates
+        self.t = t0
+        self.y = y0.copy()
+        self.t_bound = t_bound
+        self.max_step = max_step
+        self.status = "running"
+        self._t_old = t0
+        self._y_old = self.y
+        self.nfev = 0
+
+    def step(self) -> None:
+        self._t_old, self._y_old = self.t, self.y
+        t_new = min(self.t + self.max_step, self.t_bound)
+        if self.t_bound - t_new <= 4 * _EPS * max(1.0, abs(t_new)):
+            t_new = self.t_bound
+        self.y = self._y_old + self.rates * (t_new - self._t_old)
+        self.t = t_new
+        if t_new >= self.t_bound:
+            self.status = "finished"
+
+    def dense_output(self) -> Callable[[float], np.ndarray]:
+        t0, y0, rates = self._t_old, self._y_old, self.rates
+        return lambda s: y0 + rates * (s - t0)
+
+
+class _Flow:
+    """Integrate one product mode from a state until a relevant crossing or a time bound."""
+
+    def __init__(self, sim: _Run) -> None:
+        self.sim = sim
+
+    def run(self, prod: _Product, st: _State, t_end: float, atoms: Sequence[_Atom]) -> dict[Compare, int]:
+        sim = self.sim
+        eng = sim.engine
+        t0 = st.t
+        if t_end <= t0:
+            return {}
+        base, var_rates = eng.rhs_parts(prod, st)
+        d, a = st.d, st.a
+        y0 = np.array(st.y, dtype=float)
+        if var_rates:
+
+            def rhs(t: float, y: np.ndarray) -> np.ndarray:
+                yl = y.tolist()
+                out = base.copy()
+                for i, f in var_rates:
+                    out[i] = f(t, yl, d, a)
+                return out
+
+            solver: Any = sim.solver_class(
+                rhs, t0, y0, t_end, rtol=sim.rtol, atol=sim.atol, max_step=sim.max_step
+            )
+        else:
+
+            def rhs(t: float, y: np.ndarray) -> np.ndarray:
+                return base
+
+            solver = _Uniform(base, t0, y0, t_end, sim.max_step)
+        sim.rhs = rhs
+        tol = eng.tol
+        arm = tol / 2
+        h_old = [atom.h(t0, st.y, d, a) for atom in atoms]
+        armed = [abs(v) > arm for v in h_old]
+        for k, atom in enumerate(atoms):
+            post = st.crossed.get(atom.node)
+            if post is not None and not armed[k]:
+                armed[k], h_old[k] = True, float(post) * 1e-300
+        t_old = t0
+        while True:
+            message = solver.step()
+            sim.steps += 1
+            if solver.status == "failed":
+                raise AnalysisError(f"the {sim.method} solver failed at t = {solver.t}: {message}")
+            t_new = float(solver.t)
+            yl = solver.y.tolist()
+            h_new = [atom.h(t_new, yl, d, a) for atom in atoms]
+            hits: list[tuple[float, int, int]] = []
+            sol = None
+            for k, atom in enumerate(atoms):
+                hn = h_new[k]
+                if armed[k]:
+                    ho = h_old[k]
+                    if (ho < 0.0 < hn) or (ho > 0.0 > hn) or (hn == 0.0 and ho != 0.0):
+                        rising = hn > 0.0 or (hn == 0.0 and ho < 0.0)
+                        if atom.rising if rising else atom.falling:
+                            sol = sol or solver.dense_output()
+                            root = _root(atom.h, sol, d, a, t_old, t_new, 0.0)
+                            hits.append((root, k, 1 if rising else -1))
+                elif abs(hn) > tol:
+                    side = 1 if hn > 0 else -1
+                    if atom.rising if side > 0 else atom.falling:
+                        sol = sol or solver.dense_output()
+                        root = _root(atom.h, sol, d, a, t_old, t_new, side * tol)
+                        hits.append((root, k, side))
+                    else:
+                        armed[k] = True
+            if hits:
+                t_star = min(h[0] for h in hits)
+                window = t_star + 1e-12 * max(1.0, abs(t_star))
+                crossed = {atoms[k].node: post for root, k, post in hits if root <= window}
+                sol = sol or solver.dense_output()
+                y_star = np.asarray(sol(t_star), dtype=float)
+                sim.record_step(lambda: sol, t_old, t_star, st, include_end=False)
+                st.t = t_star
+                st.y = y_star.tolist()
+                return crossed
+            sim.record_step(solver.dense_output, t_old, t_new, st, include_end=True, y_end=yl)
+            if solver.status == "finished" or t_new >= t_end:
+                st.t = t_end
+                st.y = yl
+                return {}
+            t_old, h_old = t_new, h_new
+
+
+def _root(
+    h: Fn, sol: Callable[[float], np.ndarray], d: Sequence[Any], a: Sequence[bool],
+    lo: float, hi: float, offset: float,
+) -> float:
+    """Locate ``h(t, y(t)) == offset`` on ``[lo, hi]`` to 4 eps relative (brentq, as solve_ivp)."""
+
+    def f(s: float) -> float:
+        return float(h(s, sol(s).tolist(), d, a)) - offset
+
+    f_lo, f_hi = f(lo), f(hi)
+    if f_lo == 0.0:
+        return lo
+    if f_hi == 0.0 or (f_lo > 0) == (f_hi > 0):
+        return hi  # the dense output disagrees with the step ends by rounding: take the end
+    return float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * _EPS, maxiter=200))
+
+
+# --- results ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class SimEvent:
+    """A jump of the simulated run: when, which component edges, label and messages.
+
+    ``edges`` are ``(instance, source, target)``; ``sent`` are ``(channel, sender, value)``
+    and ``received`` ``(channel, receiver, value)``, as in ``hybrid.results.TraceStep``.
+    """
+
+    time: float
+    edges: tuple[tuple[str, str, str], ...]
+    label: str | None = None
+    sent: tuple[tuple[str, str, Any], ...] = ()
+    received: tuple[tuple[str, str, Any], ...] = ()
+
+    @property
+    def instances(self) -> tuple[str, ...]:
+        return tuple(i for i, _, _ in self.edges)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "time": self.time,
+            "instances": list(self.instances),
+            "edges": [{"instance": i, "from": s, "to": t} for i, s, t in self.edges],
+            "label": self.label,
+            "sent": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.sent],
+            "received": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.received],
+        }
+
+    def describe(self) -> str:
+        moves = ", ".join(f"{i}: {s} -> {t}" for i, s, t in self.edges)
+        text = f"t={self.time:.9g}  {moves}"
+        if self.label:
+            text += f"  sync {self.label}"
+        for c, i, v in self.sent:
+            text += f"  {i} sends {c}({json_value(v)})"
+        for c, i, v in self.received:
+            text += f"  {i} receives {c}({json_value(v)})"
+        return text
+
+
+@dataclass(frozen=True, slots=True)
+class FinalState:
+    """Where a run ended: time, mode of each instance, every variable, channel contents."""
+
+    time: float
+    modes: tuple[tuple[str, str], ...]
+    valuation: tuple[tuple[str, Any], ...]
+    channels: tuple[tuple[str, str, tuple[Any, ...]], ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "time": self.time,
+            "modes": dict(self.modes),
+            "valuation": {k: json_value(v) for k, v in self.valuation},
+            "channels": [{"channel": c, "receiver": r, "messages": [json_value(m) for m in q]}
+                         for c, r, q in self.channels],
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Trajectory:
+    """A simulated run: events, samples, mode timeline per instance, final state, stop reason.
+
+    ``times`` (n,) and ``values`` (n, len(variables)) hold the samples: the ``dt`` grid (or
+    every solver step when ``dt`` is None) plus each event instant twice, before and after
+    the jump. Booleans are 0/1 in ``values``. ``rates`` (n, len(continuous)) is each
+    continuous variable's derivative at the sample, and ``sample_modes`` (n, instances)
+    the index of each instance's mode in ``mode_names``. The arrays are read-only.
+    """
+
+    variables: tuple[str, ...]
+    continuous: tuple[str, ...]
+    kinds: tuple[str, ...]
+    instances: tuple[str, ...]
+    mode_names: tuple[tuple[str, ...], ...]
+    times: np.ndarray = field(compare=False, repr=False)
+    values: np.ndarray = field(compare=False, repr=False)
+    rates: np.ndarray = field(compare=False, repr=False)
+    sample_modes: np.ndarray = field(compare=False, repr=False)
+    events: tuple[SimEvent, ...] = ()
+    timeline: tuple[tuple[str, tuple[tuple[float, float, str], ...]], ...] = ()
+    final: FinalState | None = None
+    stop_reason: str = "until"
+    reason: str | None = None
+    until: float = 0.0
+    seed: int | None = None
+    options: tuple[tuple[str, Any], ...] = ()
+    stats: tuple[tuple[str, Any], ...] = ()
+
+    def series(self, name: str) -> np.ndarray:
+        """Return the samples of variable ``name``, or of its derivative when it ends in ``'``."""
+        if name.endswith("'"):
+            base = name[:-1]
+            if base not in self.continuous:
+                raise AnalysisError(f"'{base}' is not a continuous variable; try one of {', '.join(self.continuous)}")
+            return self.rates[:, self.continuous.index(base)]
+        if name not in self.variables:
+            raise AnalysisError(f"there is no variable '{name}'; try one of {', '.join(self.variables)}")
+        return self.values[:, self.variables.index(name)]
+
+    def modes_at(self, t: float) -> dict[str, str]:
+        """Return the mode of every instance at time ``t`` (after any jump at ``t``)."""
+        result = {}
+        for inst, spans in self.timeline:
+            for start, end, mode in spans:
+                if start <= t <= end:
+                    result[inst] = mode
+        return result
+
+    @property
+    def mode_sequence(self) -> tuple[tuple[str, ...], ...]:
+        """The product modes visited, in order, without repeats."""
+        seq: list[tuple[str, ...]] = []
+        for row in self.sample_modes.tolist():
+            names = tuple(self.mode_names[i][j] for i, j in enumerate(row))
+            if not seq or seq[-1] != names:
+                seq.append(names)
+        return tuple(seq)
+
+    def to_json(self) -> dict[str, Any]:
+        """Return a JSON document (``format_version`` 1) with events, samples, timeline and final state."""
+        columns: dict[str, list[Any]] = {}
+        for k, name in enumerate(self.variables):
+            col = self.values[:, k].tolist()
+            if self.kinds[k] == "bool":
+                columns[name] = [bool(v) for v in col]
+            elif self.kinds[k] == "int":
+                columns[name] = [int(v) for v in col]
+            else:
+                columns[name] = col
+        modes = {
+            inst: [self.mode_names[i][j] for j in self.sample_modes[:, i].tolist()]
+            for i, inst in enumerate(self.instances)
+        }
+        return {
+            "format_version": FORMAT_VERSION,
+            "stop_reason": self.stop_reason,
+            "reason": self.reason,
+            "until": self.until,
+            "seed": self.seed,
+            "options": {k: json_value(v) for k, v in self.options},
+            "stats": {k: json_value(v) for k, v in self.stats},
+            "events": [e.to_json() for e in self.events],
+            "samples": {"time": self.times.tolist(), "values": columns, "modes": modes},
+            "timeline": {
+                inst: [{"start": s, "end": e, "mode": m} for s, e, m in spans] for inst, spans in self.timeline
+            },
+            "final": self.final.to_json() if self.final is not None else None,
+        }
+
+    def to_csv(self) -> str:
+        """Return the samples as CSV: ``time``, every variable, then each instance's mode."""
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(["time", *self.variables, *(f"{i}.mode" for i in self.instances)])
+        kinds = self.kinds
+        for row, t, modes in zip(self.values.tolist(), self.times.tolist(), self.sample_modes.tolist()):
+            cells: list[Any] = [repr(t)]
+            for k, v in enumerate(row):
+                if kinds[k] == "bool":
+                    cells.append("true" if v else "false")
+                elif kinds[k] == "int":
+                    cells.append(str(int(v)))
+                else:
+                    cells.append(repr(v))
+            cells.extend(self.mode_names[i][j] for i, j in enumerate(modes))
+            writer.writerow(cells)
+        return buffer.getvalue()
+
+    def plot(self, path: str | None = None, variables: Sequence[str] | None = None, **kwargs: Any) -> Any:
+        """Plot chosen variables over time with a mode timeline per instance (see ``hybrid.plot``)."""
+        from hybrid.plot import plot_trajectory
+
+        return plot_trajectory(self, path, variables, **kwargs)
+
+    def _repr_png_(self) -> bytes:
+        from hybrid.plot import png_bytes
+
+        return png_bytes(self)
+
+    def summary(self, max_events: int = 50) -> str:
+        """Return a readable report: how the run ended, its events and the final state."""
+        lines = [f"stopped: {self.stop_reason} at t = {self.final.time if self.final else 0:.9g}"
+                 f" (until {self.until:g}); {len(self.events)} jumps"]
+        if self.reason:
+            lines.append(f"reason: {self.reason}")
+        if self.seed is not None:
+            lines.append(f"seed: {self.seed}")
+        shown = self.events if len(self.events) <= max_events else self.events[: max_events // 2]
+        lines.append("events:")
+        lines.extend(f"  {e.describe()}" for e in shown)
+        if len(shown) < len(self.events):
+            lines.append(f"  ... {len(self.events) - 2 * len(shown)} more ...")
+            lines.extend(f"  {e.describe()}" for e in self.events[-(max_events // 2):])
+        if self.final is not None:
+            lines.append("final modes: " + ", ".join(f"{i}={m}" for i, m in self.final.modes))
+            lines.append("final values: " + ", ".join(f"{k}={_fmt(v)}" for k, v in self.final.valuation))
+            for c, r, q in self.final.channels:
+                lines.append(f"queue {c} -> {r}: {[json_value(m) for m in q]}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.10g}"
+    return str(value)
+
+
+@dataclass(frozen=True, slots=True)
+class ReplayResult:
+    """Whether a trace is a run of the network: the first failing step and why, and the run."""
+
+    feasible: bool
+    reason: str | None
+    failed_step: int | None
+    trajectory: Trajectory
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "format_version": FORMAT_VERSION,
+            "feasible": self.feasible,
+            "reason": self.reason,
+            "failed_step": self.failed_step,
+            "trajectory": self.trajectory.to_json(),
+        }
+
+    def __str__(self) -> str:
+        if self.feasible:
+            return f"feasible: the trace replays ({len(self.trajectory.events)} jumps)"
+        return f"infeasible: {self.reason}"
+
+
+# --- the run ----------------------------------------------------------------------------
+
+
+class _Run:
+    """One simulation or replay: the engine, solver settings and what has been recorded."""
+
+    def __init__(
+        self, engine: _Engine, *, method: str, rtol: float, atol: float, max_step: float, dt: float | None
+    ) -> None:
+        if method not in METHODS:
+            raise AnalysisError(f"unknown solver method '{method}'; use one of {', '.join(METHODS)}")
+        self.engine = engine
+        self.method = method
+        self.solver_class = METHODS[method]
+        self.rtol = rtol
+        self.atol = atol
+        self.max_step = max_step
+        self.dt = dt
+        self.steps = 0
+        self.rhs: Callable[[float, np.ndarray], np.ndarray] | None = None
+        n_cont = len(engine.layout.continuous)
+        self.n_cont = n_cont
+        self.var_order = [(v.name, v.kind) for v in engine.network.variables]
+        self._slots = [
+            ("y", engine.cidx[name]) if kind.continuous else ("d", engine.didx[name]) for name, kind in self.var_order
+        ]
+        self.times: list[float] = []
+        self.rows: list[list[float]] = []
+        self.rate_rows: list[list[float]] = []
+        self.mode_rows: list[tuple[int, ...]] = []
+        self.events: list[SimEvent] = []
+        self.timeline: list[list[list[Any]]] = []
+        self._next_grid = 0
+
+    def start(self, st: _State) -> None:
+        self.timeline = [[[st.t, st.t, m]] for _, m in self.engine.mode_names(st)]
+        self.sample(st.t, st.y, st, None)
+        if self.dt is not None:
+            self._next_grid = int(math.floor(st.t / self.dt)) + 1
+
+    def sample(self, t: float, y: Sequence[float], st: _State, rates: Sequence[float] | None) -> None:
+        d = st.d
+        row = [float(y[i]) if space == "y" else float(d[i]) for space, i in self._slots]
+        if rates is None:
+            rates = self._rates(t, y, st)
+        self.times.append(t)
+        self.rows.append(row)
+        self.rate_rows.append(list(rates[: self.n_cont]))
+        self.mode_rows.append(tuple(st.modes))
+
+    def _rates(self, t: float, y: Sequence[float], st: _State) -> Sequence[float]:
+        eng = self.engine
+        prod = eng.product(tuple(st.modes))
+        if prod.urgent:
+            return [0.0] * self.n_cont
+        base, var_rates = eng.rhs_parts(prod, st)
+        out = base.tolist()
+        for i, f in var_rates:
+            out[i] = f(t, y, st.d, st.a)
+        return out
+
+    def record_step(
+        self, dense: Callable[[], Callable[[float], np.ndarray]], t_old: float, t_new: float, st: _State, *,
+        include_end: bool,
+        y_end: Sequence[float] | None = None,
+    ) -> None:
+        """Record the grid points in ``(t_old, t_new]`` (or the step end without a grid)."""
+        if self.dt is None:
+            if include_end and y_end is not None:
+                self.sample(t_new, y_end, st, None)
+            return
+        sol = None
+        while True:
+            tg = self._next_grid * self.dt
+            if tg > t_new or (not include_end and tg >= t_new):
+                break
+            if tg > t_old:
+                if sol is None:
+                    sol = dense()
+                self.sample(tg, np.asarray(sol(tg)).tolist(), st, None)
+            self._next_grid += 1
+
+    def mark(self) -> tuple[int, int, int, list[list[list[Any]]]]:
+        """Remember what has been recorded, to rewind a failed attempt."""
+        return len(self.times), len(self.events), self._next_grid, [[list(s) for s in sp] for sp in self.timeline]
+
+    def rewind(self, mark: tuple[int, int, int, list[list[list[Any]]]]) -> None:
+        n, e, grid, timeline = mark
+        del self.times[n:], self.rows[n:], self.rate_rows[n:], self.mode_rows[n:], self.events[e:]
+        self._next_grid = grid
+        self.timeline = timeline
+
+    def event(self, st: _State, jump: _Jump, out: _Outcome) -> SimEvent:
+        eng = self.engine
+        edges = tuple((eng.instances[ec.inst].name, ec.edge.source, ec.edge.target) for ec in jump.parts)
+        ev = SimEvent(st.t, edges, jump.label, tuple(out.sent), tuple(out.received))
+        self.events.append(ev)
+        return ev
+
+    def after_jump(self, st: _State, before: Sequence[int]) -> None:
+        for i, (old, new) in enumerate(zip(before, st.modes)):
+            if old != new:
+                self.timeline[i][-1][1] = st.t
+                self.timeline[i].append([st.t, st.t, self.engine.instances[i].modes[new].name])
+
+    def finish(
+        self, st: _State, *, stop_reason: str, reason: str | None, until: float, seed: int | None,
+        options: Mapping[str, Any], wall: float,
+    ) -> Trajectory:
+        eng = self.engine
+        if not self.times or self.times[-1] != st.t or self.mode_rows[-1] != tuple(st.modes):
+            self.sample(st.t, st.y, st, None)
+        for spans in self.timeline:
+            spans[-1][1] = st.t
+        n_vars = len(self.var_order)
+        values = np.array(self.rows, dtype=float).reshape(-1, n_vars)
+        rates = np.array(self.rate_rows, dtype=float).reshape(-1, self.n_cont)
+        modes = np.array(self.mode_rows, dtype=np.int64).reshape(-1, len(eng.instances))
+        times = np.array(self.times, dtype=float)
+        for arr in (values, rates, modes, times):
+            arr.flags.writeable = False
+        channels = tuple((c, r, tuple(m[0] for m in q)) for (c, r), q in st.queues.items() if q)
+        final = FinalState(st.t, eng.mode_names(st), eng.valuation(st), channels)
+        stats = (("jumps", len(self.events)), ("solver_steps", self.steps), ("samples", len(times)),
+                 ("product_modes", len(eng._products)), ("wall_seconds", wall))
+        return Trajectory(
+            variables=tuple(n for n, _ in self.var_order),
+            continuous=eng.layout.continuous,
+            kinds=tuple(k.value for _, k in self.var_order),
+            instances=tuple(a.name for a in eng.instances),
+            mode_names=tuple(tuple(m.name for m in a.modes) for a in eng.instances),
+            times=times,
+            values=values,
+            rates=rates,
+            sample_modes=modes,
+            events=tuple(self.events),
+            timeline=tuple(
+                (a.name, tuple((float(s), float(e), m) for s, e, m in spans))
+                for a, spans in zip(eng.instances, self.timeline)
+            ),
+            final=final,
+            stop_reason=stop_reason,
+            reason=reason,
+            until=until,
+            seed=seed,
+            options=tuple(options.items()),
+            stats=stats,
+        )
+
+
+def _check_choice(name: str, value: str, allowed: Sequence[str]) -> None:
+    if value not in allowed:
+        raise AnalysisError(f"unknown {name} '{value}'; use one of {', '.join(allowed)}")
+
+
+def simulate(
+    network: Network,
+    until: float,
+    *,
+    policy: str = "eager",
+    method: str = "RK45",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    dt: float | None = None,
+    max_step: float | None = None,
+    seed: int | None = None,
+    max_jumps: int = 100_000,
+    zeno_jumps_per_time: float = 1e6,
+    zeno_window: int | None = None,
+    delivery_delay: float | None = None,
+    choice: str = "order",
+    rectangular: str = "midpoint",
+    rates: Mapping[str, str | float] | None = None,
+    initial: str = "random",
+    values: Mapping[str, Any] | None = None,
+    event_tol: float = 1e-9,
+) -> Trajectory:
+    """Simulate the composed ``network`` from its initial state up to model time ``until``.
+
+    Parameters
+    ----------
+    network : the team, as built by ``lang.load`` or by hand.
+    until : the model time to stop at.
+    policy : ``"eager"`` takes an edge as soon as it is enabled; ``"lazy"`` stays in a mode
+        while its invariant holds and time may pass.
+    method, rtol, atol : the scipy solver and its tolerances (defaults meet a relative
+        event-time error of 1e-9 on the thermostat).
+    dt : sample on this grid (from the dense output), besides the event instants;
+        ``None`` samples every solver step.
+    max_step : the longest solver step (default ``until / 1000``), so that no two
+        crossings hide in one step.
+    seed : seeds every random choice (ranged initial values, ``choice="random"``,
+        ``rectangular="random"``, random delays); ``None`` draws a seed, kept in the result.
+    max_jumps : stop with ``"max_jumps"`` after this many jumps.
+    zeno_jumps_per_time, zeno_window : stop with ``"zeno"`` when the last ``zeno_window``
+        jumps (default 100 + 10 per instance) took less than ``zeno_window /
+        zeno_jumps_per_time`` of model time.
+    delivery_delay : transit time of messages on ``delayed`` channels; ``None`` draws it
+        uniformly in ``[0, max_delay]`` (``[0, 1]`` when the channel has no bound).
+    choice : among jumps enabled together (urgent ones first): ``"order"`` takes the first
+        in declaration order, ``"random"`` a seeded random one.
+    rectangular : the constant rate of ``x' in [a, b]`` for each dwell: ``"midpoint"``,
+        ``"random"``, ``"low"`` or ``"high"``; ``rates`` overrides it per variable
+        (a choice or a number, e.g. ``{"robot1.xb": "high"}``).
+    initial : how ranged initial values are chosen: ``"random"``, ``"midpoint"``, ``"low"``,
+        ``"high"``; ``values`` overrides initial values by name.
+    event_tol : comparisons hold within this tolerance; atoms closer than it to their
+        boundary at the start of a flow are disarmed until they leave the band.
+
+    Returns
+    -------
+    Trajectory
+        With ``stop_reason`` one of ``until``, ``deadlock``, ``zeno``, ``max_jumps``.
+
+    Raises
+    ------
+    AnalysisError
+        An unknown option, an expression that cannot be evaluated, or a solver failure.
+    """
+    _check_choice("policy", policy, POLICIES)
+    _check_choice("choice", choice, CHOICES)
+    _check_choice("rectangular rate choice", rectangular, RECTANGULAR)
+    _check_choice("initial value choice", initial, RECTANGULAR)
+    if until < 0 or not math.isfinite(until):
+        raise AnalysisError(f"cannot simulate until {until}; give a finite time >= 0")
+    if dt is not None and dt <= 0:
+        raise AnalysisError(f"the sampling step dt must be positive, not {dt}")
+    wall = _time.perf_counter()
+    if seed is None:
+        seed = int(np.random.SeedSequence().generate_state(1)[0])
+    rng = np.random.default_rng(seed)
+    engine = _Engine(network, tolerance=event_tol, rng=rng, rectangular=rectangular, rates=rates,
+                     delivery_delay=delivery_delay)
+    step = max_step if max_step is not None else (until / 1000 if until > 0 else math.inf)
+    run = _Run(engine, method=method, rtol=rtol, atol=atol, max_step=step, dt=dt)
+    window = zeno_window if zeno_window is not None else 100 + 10 * len(network.automata)
+    options = {"policy": policy, "method": method, "rtol": rtol, "atol": atol, "dt": dt, "max_step": step,
+               "choice": choice, "rectangular": rectangular, "initial": initial, "event_tol": event_tol,
+               "delivery_delay": delivery_delay, "max_jumps": max_jumps,
+               "zeno_jumps_per_time": zeno_jumps_per_time, "zeno_window": window}
+    st = engine.initial_state(initial, values)
+    run.start(st)
+    flow = _Flow(run)
+    recent: list[float] = []
+    stop_reason, reason = "until", None
+    try:
+        while True:
+            if st.t >= until:
+                break
+            prod = engine.product(tuple(st.modes))
+            picked: tuple[_Jump, _Outcome] | None = None
+            blocked: str | None = None
+            if policy == "eager":
+                picked = _pick(engine, prod, st, choice, rng)
+                if picked is None:
+                    blocked = engine.describe_block(st, prod)
+            else:
+                blocked = engine.describe_block(st, prod)
+                if blocked is not None:
+                    picked = _pick(engine, prod, st, choice, rng)
+                elif prod.urgent_jumps:
+                    picked = engine.first_enabled(prod, st, urgent_only=True)
+            if picked is not None:
+                jump, out = picked
+                before = list(st.modes)
+                run.sample(st.t, st.y, st, None)
+                engine.commit(jump, out, st)
+                run.event(st, jump, out)
+                run.after_jump(st, before)
+                run.sample(st.t, st.y, st, None)
+                recent.append(st.t)
+                if len(run.events) >= max_jumps:
+                    stop_reason, reason = "max_jumps", f"{max_jumps} jumps taken"
+                    break
+                if len(recent) > window:
+                    del recent[0]
+                if len(recent) == window and recent[-1] - recent[0] < window / zeno_jumps_per_time:
+                    stop_reason = "zeno"
+                    reason = (f"{window} jumps in {recent[-1] - recent[0]:.3g} time units "
+                              f"(more than {zeno_jumps_per_time:g} per unit)")
+                    break
+                continue
+            if blocked is not None:
+                stop_reason, reason = "deadlock", f"{blocked} and no edge is enabled"
+                break
+            t_end = min(until, engine.next_arrival(st))
+            atoms = prod.eager if policy == "eager" else prod.lazy
+            st.crossed = flow.run(prod, st, t_end, atoms)
+            engine.refresh_available(st)
+    except (ZeroDivisionError, ValueError, OverflowError) as exc:
+        raise AnalysisError(f"cannot evaluate the model at t = {st.t:.9g}: {exc}") from None
+    return run.finish(st, stop_reason=stop_reason, reason=reason, until=until, seed=seed, options=options,
+                      wall=_time.perf_counter() - wall)
+
+
+def _pick(
+    engine: _Engine, prod: _Product, st: _State, choice: str, rng: np.random.Generator
+) -> tuple[_Jump, _Outcome] | None:
+    if choice == "order":
+        return engine.first_enabled(prod, st)
+    found = engine.enabled(prod, st)
+    if not found:
+        return None
+    urgent = [f for f in found if f[0].urgent]
+    pool = urgent or found
+    return pool[int(rng.integers(len(pool)))]
+
+
+# --- replay -----------------------------------------------------------------------------
+
+
+def _same_value(ours: Any, theirs: Any, tolerance: float) -> bool:
+    if isinstance(theirs, bool) or isinstance(ours, bool):
+        return bool(ours) == bool(theirs)
+    try:
+        a, b = float(ours), float(theirs)
+    except (TypeError, ValueError):
+        return str(ours) == str(theirs)
+    return abs(a - b) <= tolerance * max(1.0, abs(b))
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, Fraction):
+        return f"{float(value):.10g}" if value.denominator != 1 else str(value.numerator)
+    return _fmt(value)
+
+
+def replay(
+    network: Network,
+    trace: Trace,
+    *,
+    method: str = "RK45",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    tolerance: float = 1e-6,
+    dt: float | None = None,
+    max_step: float | None = None,
+) -> ReplayResult:
+    """Follow the jumps and dwell times of ``trace`` and say whether it is a run of ``network``.
+
+    Step 0 gives the initial modes and values (unlisted variables take their declared
+    initial value). For each later step: time passes for its ``dwell`` in the previous
+    state (refused in an urgent mode, while a message waits on an immediate channel,
+    past a delayed channel's ``max_delay``, or while an urgent edge is enabled at the
+    start), the flows are integrated and the invariants watched along the dwell; then
+    the step's component ``edges`` (with its ``label``) must be a jump enabled at that
+    instant; its actions run, and the modes, the values in ``valuation`` and the messages
+    ``sent``/``received`` must match the trace within ``tolerance`` (relative, absolute
+    below 1). A rectangular flow ``x' in [a, b]`` uses the constant rate that takes ``x``
+    from its value to the trace's next value (infeasible when that rate is outside
+    ``[a, b]``); when the jump resets ``x`` the midpoint, then ``a``, then ``b`` are tried.
+    A delayed message is taken to arrive when it is received. The replay continues from
+    the trace's values, so errors do not accumulate.
+
+    Returns
+    -------
+    ReplayResult
+        ``feasible``, and when not, ``failed_step`` (index into ``trace.steps``) and
+        ``reason``; ``trajectory`` is the replayed run up to the failure
+        (``stop_reason`` ``"until"`` when the whole trace replays, else ``"infeasible"``).
+    """
+    if not trace.steps:
+        raise AnalysisError("the trace has no step to replay")
+    wall = _time.perf_counter()
+    engine = _Engine(network, tolerance=tolerance, rng=np.random.default_rng(0), optimistic_delay=True)
+    total = sum(float(s.dwell) for s in trace.steps[1:] if s.dwell is not None)
+    step = max_step if max_step is not None else (total / 1000 if total > 0 else math.inf)
+    run = _Run(engine, method=method, rtol=rtol, atol=atol, max_step=step, dt=dt)
+    options = {"method": method, "rtol": rtol, "atol": atol, "tolerance": tolerance, "dt": dt, "max_step": step}
+    first = trace.steps[0]
+    reason = _initial_mismatch(engine, first, tolerance)
+    failed: int | None = 0 if reason is not None else None
+    start_values = {k: v for k, v in first.valuation if k in engine.kinds}
+    st = engine.initial_state("midpoint", start_values)
+    run.start(st)
+    if failed is None:
+        for index, trace_step in enumerate(trace.steps[1:], start=1):
+            reason = _replay_step(engine, run, st, trace_step, tolerance)
+            if reason is not None:
+                failed = index
+                reason = f"step {index}: {reason}"
+                break
+    trajectory = run.finish(
+        st, stop_reason="until" if failed is None else "infeasible", reason=reason, until=total, seed=None,
+        options=options, wall=_time.perf_counter() - wall,
+    )
+    return ReplayResult(failed is None, reason, failed, trajectory)
+
+
+def _initial_mismatch(engine: _Engine, first: Any, tolerance: float) -> str | None:
+    modes = dict(first.mode)
+    for a in engine.instances:
+        if a.name in modes and modes[a.name] != a.initial:
+            return f"step 0: {a.name} starts in {modes[a.name]}, but its initial mode is {a.initial}"
+    for name in modes:
+        if name not in engine.inst_index:
+            return f"step 0: there is no instance '{name}'"
+    for name, value in first.valuation:
+        var = engine.kinds.get(name)
+        if var is None or var.initial_low is None:
+            continue
+        if var.kind is VarKind.BOOL:
+            if bool(value) != var.initial_low:
+                return f"step 0: {name} starts at {_value_text(value)}, not {_value_text(var.initial_low)}"
+            continue
+        low, high, v = float(var.initial_low), float(var.initial_high), float(value)  # type: ignore[arg-type]
+        slack = tolerance * max(1.0, abs(v))
+        if not (low - slack <= v <= high + slack):
+            span = _value_text(var.initial_low) if low == high else f"[{_value_text(low)}, {_value_text(high)}]"
+            return f"step 0: {name} starts at {_value_text(value)}, outside its initial value {span}"
+    return None
+
+
+def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolerance: float) -> str | None:
+    """Replay one step of a trace from ``st`` (updated in place on success); return why it fails."""
+    dwell = float(trace_step.dwell) if trace_step.dwell is not None else 0.0
+    time_tol = tolerance * max(1.0, dwell)
+    if dwell < -time_tol:
+        return f"the dwell {dwell} is negative"
+    dwell = max(dwell, 0.0)
+    prod = engine.product(tuple(st.modes))
+    here = engine.mode_names(st)
+    # the component edges the trace names, and the candidate edges of the model for each
+    if not trace_step.edges:
+        return "the step names no edge"
+    label = trace_step.label
+    parts: list[list[_EdgeCode]] = []
+    named = sorted(trace_step.edges, key=lambda e: engine.inst_index.get(e[0], -1))
+    for inst, source, target in named:
+        if inst not in engine.inst_index:
+            return f"there is no instance '{inst}'"
+        i = engine.inst_index[inst]
+        current = here[i][1]
+        if source != current:
+            return f"{inst} is in {current}, not in {source}"
+        found = [ec for ec in engine.edges_from[i][st.modes[i]] if ec.edge.target == target]
+        if label is not None:
+            found = [ec for ec in found if ec.edge.label == label]
+        if not found:
+            with_label = f" with label {label}" if label is not None else ""
+            return f"{inst} has no edge {source} -> {target}{with_label}"
+        parts.append(found)
+    combos: list[_Jump] = []
+    problems: list[str] = []
+    for combo in itertools.product(*parts):
+        labels = {ec.edge.label for ec in combo}
+        if len(labels) != 1:
+            problems.append("the component edges have different labels")
+            continue
+        (jump_label,) = labels
+        insts = {ec.inst for ec in combo}
+        if jump_label is None and len(combo) != 1:
+            problems.append("unlabelled edges of several instances cannot jump together")
+            continue
+        if jump_label is not None and insts != set(engine.participants[jump_label]):
+            missing = [engine.instances[i].name for i in engine.participants[jump_label] if i not in insts]
+            problems.append(f"label {jump_label} also needs {', '.join(missing)} to jump")
+            continue
+        combos.append(_Jump(tuple(combo), jump_label))
+    if not combos:
+        return problems[0]
+    assigned = frozenset().union(*(ec.assigned for j in combos for ec in j.parts))
+    expected = {k: v for k, v in trace_step.valuation}
+    # time may pass?
+    if dwell > time_tol:
+        if prod.urgent:
+            return f"{engine.describe_block(st, prod)}, but the trace dwells {dwell:.9g}"
+        pair = engine.waiting(st)
+        if pair is not None:
+            return f"a message waits on immediate channel '{pair[0]}' for {pair[1]}, but the trace dwells {dwell:.9g}"
+        for (channel, receiver), queue in st.queues.items():
+            bound = engine.channels[channel].max_delay
+            if bound is None or not queue:
+                continue
+            oldest = min(m[2] for m in queue)
+            if st.t + dwell > oldest + float(bound) + time_tol:
+                return (f"a message on '{channel}' for {receiver} sent at t = {oldest:.9g} is not received "
+                        f"within its maximum delay {float(bound):g}")
+        urgent = engine.first_enabled(prod, st, urgent_only=True) if prod.urgent_jumps else None
+        if urgent is not None:
+            moves = ", ".join(f"{engine.instances[ec.inst].name}: {ec.edge.source} -> {ec.edge.target}"
+                              for ec in urgent[0].parts)
+            return f"the urgent jump {moves} is enabled, but the trace dwells {dwell:.9g}"
+    # rates of rectangular flows: from the trace's endpoints, or tried when the jump resets them
+    known: dict[int, float] = {}
+    unknown: list[int] = []
+    for k, inst in prod.rect:
+        name = engine.layout.continuous[k]
+        code = engine.modes[inst][st.modes[inst]]
+        lo_fn, hi_fn = next((lo, hi) for kk, lo, hi in code.rect if kk == k)
+        lo = float(lo_fn(st.t, st.y, st.d, st.a))
+        hi = float(hi_fn(st.t, st.y, st.d, st.a))
+        lo, hi = min(lo, hi), max(lo, hi)
+        if name in expected and name not in assigned and dwell > time_tol:
+            rate = (float(expected[name]) - st.y[k]) / dwell
+            slack = tolerance * max(1.0, abs(rate)) + tolerance / dwell
+            if not (lo - slack <= rate <= hi + slack):
+                return (f"no rate in [{lo:.9g}, {hi:.9g}] takes {name} from {st.y[k]:.9g} to "
+                        f"{_value_text(expected[name])} in {dwell:.9g} (it needs {rate:.9g})")
+            known[k] = min(max(rate, lo), hi)
+        else:
+            unknown.append(k)
+            known[k] = (lo + hi) / 2
+    bounds = {k: (lo, hi) for k, lo, hi in _rect_bounds(engine, prod, st)}
+    attempts: list[dict[int, float]] = [dict(known)]
+    if unknown:
+        for pick in (0, 1):
+            attempt = dict(known)
+            for k in unknown:
+                attempt[k] = bounds[k][pick]
+            attempts.append(attempt)
+    first_reason: str | None = None
+    for attempt in attempts:
+        mark = run.mark()
+        sub = st.copy()
+        sub.rect.update(attempt)
+        sub.crossed = {}
+        why = _dwell(engine, run, prod, sub, dwell, time_tol)
+        if why is None:
+            why = _jump_from(engine, run, combos, sub, trace_step, expected, tolerance)
+        if why is None:
+            _adopt(engine, st, sub, expected)
+            return None
+        run.rewind(mark)
+        first_reason = first_reason or why
+    return first_reason
+
+
+def _rect_bounds(engine: _Engine, prod: _Product, st: _State) -> list[tuple[int, float, float]]:
+    out = []
+    for k, inst in prod.rect:
+        code = engine.modes[inst][st.modes[inst]]
+        for kk, lo_fn, hi_fn in code.rect:
+            if kk == k:
+                lo = float(lo_fn(st.t, st.y, st.d, st.a))
+                hi = float(hi_fn(st.t, st.y, st.d, st.a))
+                out.append((k, min(lo, hi), max(lo, hi)))
+    return out
+
+
+def _dwell(engine: _Engine, run: _Run, prod: _Product, sub: _State, dwell: float, time_tol: float) -> str | None:
+    """Let ``dwell`` time pass from ``sub``, watching invariants and urgent guards."""
+    if dwell <= 0.0:
+        return None
+    t_end = sub.t + dwell
+    flow = _Flow(run)
+    if dwell <= time_tol:
+        flow.run(prod, sub, t_end, ())
+        sub.t = t_end
+        return None
+    if prod.invariants:
+        bad = engine.describe_block(sub, prod)
+        if bad is not None:
+            return f"{bad} at the start of the dwell"
+    while t_end - sub.t > time_tol:
+        sub.crossed = flow.run(prod, sub, t_end, prod.lazy)
+        if not sub.crossed:
+            break
+        bad = engine.describe_block(sub, prod)
+        if bad is None and prod.urgent_jumps:
+            urgent = engine.first_enabled(prod, sub, urgent_only=True)
+            if urgent is not None:
+                bad = "an urgent edge becomes enabled"
+        if bad is not None and t_end - sub.t > time_tol:
+            return f"{bad} at t = {sub.t:.9g}, before the dwell ends at {t_end:.9g}"
+    sub.t = t_end
+    return None
+
+
+def _jump_from(
+    engine: _Engine, run: _Run, combos: Sequence[_Jump], sub: _State, trace_step: Any,
+    expected: Mapping[str, Any], tolerance: float,
+) -> str | None:
+    """Take the first of ``combos`` that is enabled and lands where the trace says."""
+    first_reason: str | None = None
+    for jump in combos:
+        why: list[str] = []
+        out = engine.try_jump(jump, sub, why)
+        if out is None:
+            values = ", ".join(
+                f"{n}={_fmt(v)}" for n, v in engine.valuation(sub)
+                if any(n in free_vars(ec.edge.guard) for ec in jump.parts)
+            )
+            first_reason = first_reason or f"{why[0]} at t = {sub.t:.9g}" + (f" ({values})" if values else "")
+            continue
+        trial = sub.copy()
+        before = list(trial.modes)
+        pre = (trial.t, list(trial.y))
+        engine.commit(jump, out, trial)
+        mismatch = _landing_mismatch(engine, trial, trace_step, expected, out, tolerance)
+        if mismatch is not None:
+            first_reason = first_reason or mismatch
+            continue
+        run.sample(pre[0], pre[1], sub, None)
+        run.event(trial, jump, out)
+        run.after_jump(trial, before)
+        run.sample(trial.t, trial.y, trial, None)
+        _copy_into(sub, trial)
+        return None
+    return first_reason
+
+
+def _landing_mismatch(
+    engine: _Engine, st: _State, trace_step: Any, expected: Mapping[str, Any], out: _Outcome, tolerance: float
+) -> str | None:
+    modes = dict(engine.mode_names(st))
+    for inst, mode in trace_step.mode:
+        if modes.get(inst) != mode:
+            return f"the jump puts {inst} in {modes.get(inst)}, the trace says {mode}"
+    ours = dict(engine.valuation(st))
+    for name, value in expected.items():
+        if name == TIME:
+            if not _same_value(st.t, value, tolerance):
+                return f"time is {st.t:.9g} after the jump, the trace says {_value_text(value)}"
+            continue
+        if name not in ours:
+            continue
+        if not _same_value(ours[name], value, tolerance):
+            return f"{name} is {_fmt(ours[name])} after the jump, the trace says {_value_text(value)}"
+    for kind, theirs, mine in (("sent", trace_step.sent, out.sent), ("received", trace_step.received, out.received)):
+        if not theirs:
+            continue
+        left = list(mine)
+        for channel, inst, value in theirs:
+            match = next(
+                (m for m in left if m[0] == channel and m[1] == inst and _same_value(m[2], value, tolerance)), None
+            )
+            if match is None:
+                match = next((m for m in left if m[0] == channel and _same_value(m[2], value, tolerance)), None)
+            if match is None:
+                return f"the trace says {inst} {kind} {channel}({_value_text(value)}), the jump does not"
+            left.remove(match)
+    return None
+
+
+def _copy_into(dst: _State, src: _State) -> None:
+    dst.t, dst.y, dst.d, dst.modes = src.t, src.y, src.d, src.modes
+    dst.queues, dst.a, dst.rect, dst.crossed = src.queues, src.a, src.rect, src.crossed
+
+
+def _adopt(engine: _Engine, st: _State, sub: _State, expected: Mapping[str, Any]) -> None:
+    _copy_into(st, sub)
+    for name, value in expected.items():
+        if name in engine.kinds:
+            engine._store(st, name, value)
+    st.crossed = {}
