@@ -30,11 +30,14 @@ from hybrid.results import CheckResult, Status
 __all__ = [
     "MAX_ANNOTATIONS",
     "OUTCOMES",
+    "annotations",
+    "append_step_summary",
     "escape_data",
     "escape_property",
     "failure_text",
     "github",
     "junit",
+    "limit_annotations",
     "outcome",
     "step_summary",
     "summary_line",
@@ -235,14 +238,59 @@ def _cut(text: str, limit: int = _MAX_MESSAGE) -> str:
 
 
 def _annotation(level: str, result: CheckResult, path: str, source: str) -> str:
-    fields = [f"file={escape_property(path)}"]
-    if result.line is not None:
-        fields.append(f"line={result.line}")
+    # A property without a check line (the implicit deadlock freedom) is put on line 1.
+    fields = [f"file={escape_property(path)}", f"line={result.line or 1}"]
     verdict = result.status.value if result.as_expected or result.status is Status.UNKNOWN else (
         f"{result.status.value}, expected {_expected(result).value}"
     )
     fields.append(f"title={escape_property(f'hybrid: {result.name} {verdict}')}")
     return f"::{level} {','.join(fields)}::{escape_data(_cut(failure_text(result, source)))}"
+
+
+def annotations(
+    results: Sequence[CheckResult], source: str, environ: Mapping[str, str] | None = None
+) -> list[str]:
+    """Return one workflow command per result that did not pass: errors first, then warnings.
+
+    Each unexpected verdict becomes ``::error file=...,line=...,title=...::message`` at
+    the ``check`` line of the model (line 1 for the implicit deadlock property); each
+    unexpected ``unknown`` a ``::warning``. The message is :func:`failure_text`.
+    """
+    env = os.environ if environ is None else environ
+    path = _annotation_path(source, env)
+    errors = [r for r in results if outcome(r) == "failed"]
+    warnings = [r for r in results if outcome(r) == "unknown"]
+    lines = [_annotation("error", r, path, source) for r in errors]
+    lines += [_annotation("warning", r, path, source) for r in warnings]
+    return lines
+
+
+def limit_annotations(lines: Sequence[str], limit: int = MAX_ANNOTATIONS) -> list[str]:
+    """Keep the first ``limit`` workflow commands and add a notice of how many were left out."""
+    if len(lines) <= limit:
+        return list(lines)
+    left = len(lines) - limit
+    notice = (
+        f"::notice title={escape_property('hybrid: more results')}::"
+        + escape_data(f"{left} more annotation{'s' if left != 1 else ''} left out (limit {limit}); "
+                      "the job log has every result")
+    )
+    return [*lines[:limit], notice]
+
+
+def append_step_summary(markdown: str, environ: Mapping[str, str] | None = None) -> bool:
+    """Append ``markdown`` to the file ``$GITHUB_STEP_SUMMARY`` names; return whether it did."""
+    env = os.environ if environ is None else environ
+    summary_file = env.get("GITHUB_STEP_SUMMARY")
+    if not summary_file:
+        return False
+    try:
+        with open(summary_file, "a", encoding="utf-8") as handle:
+            handle.write(markdown)
+    except OSError as error:
+        log.warning("cannot append to GITHUB_STEP_SUMMARY %s: %s", summary_file, error)
+        return False
+    return True
 
 
 def github(
@@ -254,36 +302,15 @@ def github(
 ) -> str:
     """Return GitHub workflow commands for the results, then the text report for the log.
 
-    Each unexpected verdict becomes ``::error file=...,line=...,title=...::message`` at
-    the ``check`` line of the model (the file itself for the implicit deadlock
-    property); each unexpected ``unknown`` a ``::warning``. At most ``limit`` annotations
-    are written, errors first, and a ``::notice`` says how many were left out. When
-    ``$GITHUB_STEP_SUMMARY`` names a file, a markdown summary is appended to it.
+    The commands are :func:`annotations`, at most ``limit`` of them plus a ``::notice``
+    saying how many were left out. When ``$GITHUB_STEP_SUMMARY`` names a file, the
+    markdown of :func:`step_summary` is appended to it.
     """
     from hybrid.report import render_results
 
-    env = os.environ if environ is None else environ
-    path = _annotation_path(source, env)
-    errors = [r for r in results if outcome(r) == "failed"]
-    warnings = [r for r in results if outcome(r) == "unknown"]
-    lines = [_annotation("error", r, path, source) for r in errors]
-    lines += [_annotation("warning", r, path, source) for r in warnings]
-    if len(lines) > limit:
-        left = len(lines) - limit
-        lines = lines[:limit]
-        lines.append(
-            f"::notice file={escape_property(path)},title={escape_property('hybrid: more results')}::"
-            + escape_data(f"{left} more annotation{'s' if left != 1 else ''} left out (limit {limit}); "
-                          "the job log below has every result")
-        )
+    lines = limit_annotations(annotations(results, source, environ), limit)
     lines.append(render_results(results, source))
-    summary_file = env.get("GITHUB_STEP_SUMMARY")
-    if summary_file:
-        try:
-            with open(summary_file, "a", encoding="utf-8") as handle:
-                handle.write(step_summary(results, source))
-        except OSError as error:
-            log.warning("cannot append to GITHUB_STEP_SUMMARY %s: %s", summary_file, error)
+    append_step_summary(step_summary(results, source), environ)
     return "\n".join(lines)
 
 

@@ -49,6 +49,8 @@ __all__ = [
     "pytest_addoption",
     "pytest_collect_file",
     "pytest_configure",
+    "pytest_runtest_makereport",
+    "pytest_terminal_summary",
 ]
 
 #: What an undecided property (not ``expect unknown``) becomes.
@@ -208,9 +210,12 @@ class _Settings:
     unknown: str
     bound: int | None
     timeout: float | None
+    github: bool
 
 
 _SETTINGS = pytest.StashKey[_Settings]()
+#: What the run found, per model, for the GitHub annotations: (display, result or error).
+_FOUND = pytest.StashKey[list[tuple[str, Any]]]()
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -226,12 +231,15 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                     help="check every property by BMC up to K jumps (as `hybrid check --bound`)")
     group.addoption("--ha-timeout", default=None, dest="ha_timeout", metavar="SECONDS",
                     help="time-out per property")
+    group.addoption("--ha-github", action="store_true", default=None, dest="ha_github",
+                    help="print GitHub annotations for the model items that did not pass, and a step summary")
     parser.addini("ha_paths", type="paths", default=[],
                   help="paths whose *.ha files are collected without --ha")
     parser.addini("ha_params", type="linelist", default=[], help="[GLOB:]NAME=VALUE overrides, as --ha-param")
     parser.addini("ha_unknown", default="skip", help="undecided property: skip, xfail or fail")
     parser.addini("ha_bound", default="", help="bound for every property (as --ha-bound)")
     parser.addini("ha_timeout", default="", help="time-out in seconds per property (as --ha-timeout)")
+    parser.addini("ha_github", type="bool", default=False, help="as --ha-github")
 
 
 def _usage(message: str) -> pytest.UsageError:
@@ -283,7 +291,9 @@ def pytest_configure(config: pytest.Config) -> None:
                               bound if bound is not None else config.getini("ha_bound"), int),
         timeout=_setting_number("--ha-timeout" if timeout is not None else "ha_timeout",
                                 timeout if timeout is not None else config.getini("ha_timeout"), float),
+        github=bool(config.getoption("ha_github") or config.getini("ha_github")),
     )
+    config.stash[_FOUND] = []
 
 
 def _under(path: Path, roots: Sequence[Path]) -> bool:
@@ -382,7 +392,10 @@ class ModelFile(pytest.File):
             raise _ModelProblem(f"cannot import the DSL parser (lang): {error}", None) from None
         except HybridError as error:
             span = getattr(error, "span", None)
-            raise _ModelProblem(render_error(error, self.text), span.line if span else None) from None
+            rendered = render_error(error, self.text)
+            if span is None:
+                rendered = f"{self.display}: {rendered}"
+            raise _ModelProblem(rendered, span.line if span else None) from None
 
     def _options(self, header: Header, settings: _Settings) -> CheckOptions:
         from hybrid.check import CheckOptions
@@ -441,6 +454,7 @@ class ModelErrorItem(pytest.Item):
         self.add_marker("ha")
 
     def runtest(self) -> None:
+        self.config.stash[_FOUND].append((self.parent.display, self))  # type: ignore[attr-defined]
         raise PropertyFailure(self.message)
 
     def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: Any = None) -> str:
@@ -466,6 +480,7 @@ class PropertyItem(pytest.Item):
         from hybrid.ci_formats import failure_text, outcome
 
         result = self.parent.result(self.name)
+        self.config.stash[_FOUND].append((self.parent.display, result))
         self.user_properties.extend(
             [("status", result.status.value), ("method", result.method),
              ("expect", (result.expect.value if result.expect else "holds"))]
@@ -506,6 +521,16 @@ class PropertyItem(pytest.Item):
         return self.path, line, f"{self.name}: {describe_property(self.prop)}"
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Any:
+    """Put a skipped model item at its check line, not at the plugin's line that skipped it."""
+    report = yield
+    if isinstance(item, PropertyItem) and report.skipped and isinstance(report.longrepr, tuple):
+        path, line, _ = item.reportinfo()
+        report.longrepr = (str(path), (line or 0) + 1, report.longrepr[2])
+    return report
+
+
 # --- fixture ------------------------------------------------------------------------
 
 
@@ -532,3 +557,34 @@ def ha_model(request: pytest.FixtureRequest) -> Callable[..., Network]:
             pytest.fail(render_error(error, text), pytrace=False)
 
     return load
+
+
+# --- GitHub annotations ---------------------------------------------------------------
+
+
+def pytest_terminal_summary(terminalreporter: Any, exitstatus: int, config: pytest.Config) -> None:
+    """With ``--ha-github``, print annotations for model items that did not pass, and a step summary."""
+    settings = config.stash.get(_SETTINGS, None)
+    found = config.stash.get(_FOUND, [])
+    if settings is None or not settings.github or not found:
+        return
+    from hybrid import ci_formats
+    from hybrid.results import CheckResult
+
+    lines: list[str] = []
+    by_model: dict[str, list[CheckResult]] = {}
+    for display, value in found:
+        if isinstance(value, CheckResult):
+            by_model.setdefault(display, []).append(value)
+        else:
+            title = ci_formats.escape_property("hybrid: the model does not load")
+            path = ci_formats.escape_property(display)
+            lines.append(f"::error file={path},line={value.line or 1},title={title}::{ci_formats.escape_data(value.message)}")
+    for display, results in by_model.items():
+        lines += ci_formats.annotations(results, display)
+        ci_formats.append_step_summary(ci_formats.step_summary(results, display))
+    if lines:
+        terminalreporter.section("hybrid: GitHub annotations")
+        lines.sort(key=lambda line: not line.startswith("::error"))
+        for line in ci_formats.limit_annotations(lines):
+            terminalreporter.write_line(line)

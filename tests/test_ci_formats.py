@@ -136,7 +136,7 @@ def test_github_annotations_point_at_check_lines() -> None:
     commands = _commands(text)
     assert commands[0].startswith(f"::error file={SOURCE},line=20,title=hybrid%3A dead violated%2C expected holds::")
     assert any(c.startswith(f"::error file={SOURCE},line=23,") for c in commands)
-    assert any(c.startswith(f"::error file={SOURCE},title=hybrid%3A deadlock_free") for c in commands)
+    assert any(c.startswith(f"::error file={SOURCE},line=1,title=hybrid%3A deadlock_free") for c in commands)
     warnings = [c for c in commands if c.startswith("::warning")]
     assert len(warnings) == 1 and "line=22" in warnings[0]
     assert len(commands) == 4  # expected results are not annotated

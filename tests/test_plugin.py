@@ -1,0 +1,349 @@
+"""The pytest plugin: collection of *.ha models, outcomes, options, helpers, and the CI formats via the CLI."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from importlib.metadata import entry_points
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import hybrid.check
+from hybrid.errors import DslError
+from hybrid.pytest_plugin import HeaderError, parse_header
+
+pytest_plugins = ["pytester"]
+
+MODELS = Path(__file__).resolve().parent / "models"
+#: Load the plugin explicitly only when its entry point is not installed (a stale install).
+PLUGIN = [] if any(e.value == "hybrid.pytest_plugin" for e in entry_points(group="pytest11")) else [
+    "-p",
+    "hybrid.pytest_plugin",
+]
+
+
+def _copy(pytester: pytest.Pytester, *names: str) -> None:
+    for name in names:
+        pytester.makefile(".ha", **{name: (MODELS / f"{name}.ha").read_text(encoding="utf-8")})
+
+
+def _run(pytester: pytest.Pytester, *args: str) -> pytest.RunResult:
+    return pytester.runpytest("-p", "no:cacheprovider", *PLUGIN, *args)
+
+
+# --- importing, collecting -----------------------------------------------------------
+
+
+def test_importing_the_plugin_loads_no_heavy_module() -> None:
+    """`import hybrid.pytest_plugin` loads neither z3, scipy, matplotlib, lark nor lang."""
+    code = (
+        "import hybrid.pytest_plugin, sys; "
+        "print([m for m in ('z3', 'scipy', 'matplotlib', 'lark', 'lang', 'hybrid.bmc', 'hybrid.explicit') "
+        "if m in sys.modules])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_models_are_collected_only_on_request(pytester: pytest.Pytester) -> None:
+    """Without --ha or ha_paths a *.ha file is not a test; with --ha each check is an item."""
+    _copy(pytester, "unexpected_deadlock")
+    assert _run(pytester, "--collect-only", "-q").ret == pytest.ExitCode.NO_TESTS_COLLECTED
+    result = _run(pytester, "--ha", "--collect-only", "-q")
+    result.stdout.fnmatch_lines(
+        ["unexpected_deadlock.ha::handed", "unexpected_deadlock.ha::deadlock_free", "*2 tests collected*"]
+    )
+
+
+def test_ha_paths_ini_collects_without_the_flag(pytester: pytest.Pytester) -> None:
+    """`ha_paths` in the ini makes pytest collect models under those paths only."""
+    (pytester.path / "models").mkdir()
+    (pytester.path / "other").mkdir()
+    for folder in ("models", "other"):
+        (pytester.path / folder / "team.ha").write_text(
+            (MODELS / "expected_deadlock.ha").read_text(encoding="utf-8"), encoding="utf-8"
+        )
+    pytester.makeini("[pytest]\nha_paths = models\n")
+    result = _run(pytester, "--collect-only", "-q")
+    result.stdout.fnmatch_lines(["models/team.ha::sinks", "models/team.ha::handed", "models/team.ha::dropped"])
+    result.stdout.no_fnmatch_line("other/*")
+
+
+# --- outcomes ------------------------------------------------------------------------
+
+
+def test_unexpected_deadlock_fails_with_the_path_to_the_sink(pytester: pytest.Pytester) -> None:
+    """The implicit deadlock-free property fails and shows the mode path as a table."""
+    _copy(pytester, "unexpected_deadlock")
+    result = _run(pytester, "--ha", "-rA")
+    result.assert_outcomes(passed=1, failed=1)
+    result.stdout.fnmatch_lines(
+        [
+            "*unexpected_deadlock.ha: deadlock_free: deadlock-free is violated (*), but the model expects holds",
+            "*a path of the mode graph (guards ignored)*",
+            "step*mode*edges*label*",
+            "0*Hold Wait*",
+            "1*Stuck Stuck*Giver: Hold->Stuck, Taker: Wait->Stuck*drop*",
+            "FAILED unexpected_deadlock.ha::deadlock_free*",
+        ]
+    )
+    assert "Traceback" not in result.stdout.str()
+
+
+def test_expected_violations_pass(pytester: pytest.Pytester) -> None:
+    """`expect violated` turns a violation into a pass; header parameters are applied."""
+    _copy(pytester, "expected_deadlock")
+    result = _run(pytester, "--ha", "-v")
+    result.assert_outcomes(passed=3)
+    result.stdout.fnmatch_lines(["*expected_deadlock.ha::sinks PASSED*", "*expected_deadlock.ha::handed PASSED*"])
+
+
+def test_cli_parameters_override_the_header(pytester: pytest.Pytester) -> None:
+    """--ha-param wait=1 beats the header's wait=3: the hand-over happens, against the expectation."""
+    _copy(pytester, "expected_deadlock")
+    result = _run(pytester, "--ha", "--ha-param", "wait=1")
+    result.assert_outcomes(passed=2, failed=1)
+    result.stdout.fnmatch_lines(
+        ["*handed: reachable Giver.Give within 3 holds (bmc, bound 3), but the model expects violated*",
+         "*change (or drop) `expect violated`*"]
+    )
+
+
+def test_scoped_parameters_apply_only_to_matching_files(pytester: pytest.Pytester) -> None:
+    """A GLOB: prefix limits --ha-param to the models whose path matches."""
+    _copy(pytester, "expected_deadlock", "unexpected_deadlock")
+    result = _run(pytester, "--ha", "--ha-param", "expected_*:wait=1", "--collect-only", "-q")
+    result.stdout.fnmatch_lines(["*5 tests collected*"])
+    unscoped = _run(pytester, "--ha", "--ha-param", "wait=1", "--collect-only", "-q")
+    unscoped.stdout.fnmatch_lines(["unexpected_deadlock.ha::model", "*4 tests collected*"])
+
+
+def test_a_model_that_does_not_parse_is_one_failing_item(pytester: pytest.Pytester) -> None:
+    """A syntax error gives the item path/model.ha::model with the rendered diagnostic."""
+    _copy(pytester, "broken")
+    result = _run(pytester, "--ha")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["broken.ha:6:*: error: *", "*edge A -> -> B*", "*^*", "FAILED broken.ha::model*"])
+
+
+def test_a_bad_header_is_one_failing_item(pytester: pytest.Pytester) -> None:
+    """An unknown header option points at its line."""
+    text = (MODELS / "expected_deadlock.ha").read_text(encoding="utf-8").replace("--timeout 60", "--speed 9")
+    pytester.makefile(".ha", team=text)
+    result = _run(pytester, "--ha")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["team.ha:2:1: error: unknown option '--speed' in the pytest header*"])
+
+
+def test_unknown_header_parameter_is_reported(pytester: pytest.Pytester) -> None:
+    """A --param naming no constant fails the model's one item with the parameter error."""
+    text = (MODELS / "expected_deadlock.ha").read_text(encoding="utf-8").replace("wait=3", "nosuch=3")
+    pytester.makefile(".ha", team=text)
+    result = _run(pytester, "--ha")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*nosuch*"])
+
+
+_UNDECIDED = """\
+// pytest: --rlimit 1
+automaton Heater {
+  var x: real = 0
+  initial mode On { flow x' = 1  invariant x <= 100 }
+  edge On -> On when x >= 1 do x := x - 1
+}
+check hot: reachable Heater.x >= 50 within 8
+"""
+
+
+def _undecided(pytester: pytest.Pytester, expect: str = "") -> None:
+    pytester.makefile(".ha", heater=_UNDECIDED.replace("within 8", f"within 8 {expect}".rstrip()))
+
+
+def test_unknown_is_skipped_with_its_reason_by_default(pytester: pytest.Pytester) -> None:
+    """An undecided property is a skip with the analysis's reason; --ha-unknown=fail fails it."""
+    _undecided(pytester)
+    result = _run(pytester, "--ha", "-rs", "-k", "hot")
+    result.assert_outcomes(skipped=1, deselected=1)
+    result.stdout.fnmatch_lines(["SKIPPED*heater.ha*unknown (bmc): *"])
+    failing = _run(pytester, "--ha", "--ha-unknown=fail", "-k", "hot")
+    failing.assert_outcomes(failed=1, deselected=1)
+    failing.stdout.fnmatch_lines(["*hot:*is unknown (bmc, bound 8)*", "*write `expect unknown`*"])
+    xfail = _run(pytester, "--ha", "--ha-unknown=xfail", "-k", "hot")
+    xfail.assert_outcomes(xfailed=1, deselected=1)
+
+
+def test_unknown_policy_from_the_ini_and_expect_unknown(pytester: pytest.Pytester) -> None:
+    """ha_unknown = fail in the ini fails undecided properties, except those that expect unknown."""
+    pytester.makeini("[pytest]\nha_unknown = fail\n")
+    _undecided(pytester)
+    _run(pytester, "--ha", "-k", "hot").assert_outcomes(failed=1, deselected=1)
+    _undecided(pytester, "expect unknown")
+    _run(pytester, "--ha", "-k", "hot").assert_outcomes(passed=1, deselected=1)
+
+
+def test_each_model_is_checked_once(pytester: pytest.Pytester, monkeypatch: pytest.MonkeyPatch) -> None:
+    """One check_network call per model, for exactly the selected items."""
+    calls: list[tuple[str, ...]] = []
+    real = hybrid.check.check_network
+
+    def counting(network, options=None, names=None, progress=None):  # type: ignore[no-untyped-def]
+        calls.append(tuple(names or ()))
+        return real(network, options, names, progress)
+
+    monkeypatch.setattr(hybrid.check, "check_network", counting)
+    _copy(pytester, "expected_deadlock", "unexpected_deadlock")
+    _run(pytester, "--ha").assert_outcomes(passed=4, failed=1)
+    assert calls == [("sinks", "handed", "dropped"), ("handed", "deadlock_free")]
+    calls.clear()
+    _run(pytester, "--ha", "-k", "sinks").assert_outcomes(passed=1, deselected=4)
+    assert calls == [("sinks",)]
+
+
+def test_bound_and_timeout_options_reach_the_analyses(pytester: pytest.Pytester) -> None:
+    """--ha-bound overrides `within` (every property by BMC) and is reported as the bound."""
+    _copy(pytester, "unexpected_deadlock")
+    result = _run(pytester, "--ha", "--ha-bound", "2", "--ha-timeout", "60", "--junitxml=report.xml")
+    result.assert_outcomes(passed=2)  # by BMC, Stuck Stuck is no deadlock: time passes there
+    root = ET.parse(pytester.path / "report.xml").getroot()
+    bounds = {p.get("value") for p in root.iter("property") if p.get("name") == "bound"}
+    methods = {p.get("value") for p in root.iter("property") if p.get("name") == "method"}
+    assert bounds == {"2"} and methods == {"bmc"}
+    bad = _run(pytester, "--ha", "--ha-bound", "two")
+    assert bad.ret == pytest.ExitCode.USAGE_ERROR
+
+
+# --- header syntax -------------------------------------------------------------------
+
+
+def test_parse_header_reads_the_opening_comment_block() -> None:
+    """Options accumulate over header lines; lines after the first declaration are ignored."""
+    header = parse_header(
+        "// A title\n// pytest: --param N=3 --bound=8\n//pytest: --timeout 2.5 --param 'k=-1'\n\n"
+        "const N = 2\n// pytest: --bound 99\n"
+    )
+    assert header.params == (("N", "3"), ("k", "-1"))
+    assert (header.bound, header.timeout) == (8, 2.5)
+    assert parse_header("const N = 2").params == ()
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("--bound", "needs a value"),
+        ("--bound x", "expects an integer"),
+        ("--timeout 0", "positive"),
+        ("--param N", "NAME=VALUE"),
+        ("--method fast", "expects one of"),
+        ("--frobnicate 1", "unknown option"),
+        ("--param 'N=1", "cannot split"),
+    ],
+)
+def test_parse_header_rejects_bad_options(line: str, message: str) -> None:
+    """Each header mistake raises HeaderError naming the option and its line."""
+    with pytest.raises(HeaderError, match=message) as caught:
+        parse_header(f"// title\n// pytest: {line}\n")
+    assert caught.value.line == 2
+
+
+# --- helpers for Python tests --------------------------------------------------------
+
+
+def test_helpers_report_the_counterexample_as_a_table(pytester: pytest.Pytester) -> None:
+    """The ha_model fixture and assert_* helpers pass, fail with a trace table, or reject bad predicates."""
+    _copy(pytester, "unexpected_deadlock")
+    pytester.makepyfile(
+        """
+        import pytest
+        from hybrid.errors import DslError
+        from hybrid.testing import assert_deadlock_free, assert_reachable, assert_unreachable
+
+        def test_reachable(ha_model):
+            result = assert_reachable(ha_model("unexpected_deadlock.ha"), "Giver.Give", within=2)
+            assert result.trace is not None
+
+        def test_unreachable_fails(ha_model):
+            assert_unreachable(ha_model("unexpected_deadlock.ha"), "Taker.Stuck", within=2)
+
+        def test_deadlock_fails(ha_model):
+            assert_deadlock_free(ha_model("unexpected_deadlock.ha"))
+
+        def test_bad_predicate(ha_model):
+            with pytest.raises(DslError, match="does not read as DSL"):
+                assert_unreachable(ha_model("unexpected_deadlock.ha"), "Giver.Nowhere", within=2)
+
+        def test_missing_model(ha_model):
+            ha_model("nothing_here.ha")
+        """
+    )
+    result = _run(pytester, "-rA")
+    result.assert_outcomes(passed=2, failed=3)
+    result.stdout.fnmatch_lines(
+        [
+            "*AssertionError: unreachable Taker.Stuck within 2: violated (bmc, bound 2)",
+            "*counterexample (* steps):",
+            "*a run of the hybrid semantics*",
+            "*step*dwell*mode*",
+        ]
+    )
+    result.stdout.fnmatch_lines(["*AssertionError: deadlock-free: violated (*", "*Stuck Stuck*"])
+
+
+def test_helpers_in_process() -> None:
+    """The helpers return the CheckResult when the assertion holds and raise AssertionError otherwise."""
+    from hybrid.results import Status
+    from hybrid.testing import assert_reachable, assert_unreachable, load_model, model_text
+
+    network = load_model(MODELS / "expected_deadlock.ha", {"wait": 3})
+    assert model_text(network) is not None
+    assert assert_unreachable(network, "Giver.Give", within=3).status is Status.HOLDS
+    with pytest.raises(AssertionError, match=r"reachable Giver.Give within 3: violated"):
+        assert_reachable(network, "Giver.Give", within=3)
+    with pytest.raises(DslError):
+        assert_reachable(network, "Giver.Give and", within=3)
+
+
+# --- the CLI's CI formats ------------------------------------------------------------
+
+
+def test_cli_junit_has_one_failure_with_the_trace() -> None:
+    """`hybrid check --format junit` parses and fails exactly the unexpected deadlock, with its trace."""
+    from hybrid.cli import cli
+
+    model = str(MODELS / "unexpected_deadlock.ha")
+    result = CliRunner().invoke(cli, ["check", model, "--format", "junit", "--quiet"], standalone_mode=False)
+    root = ET.fromstring(result.output)
+    failures = root.findall(".//failure")
+    assert len(failures) == 1
+    assert root.find(".//testcase[@name='handed']/failure") is None
+    text = failures[0].text or ""
+    assert "Stuck Stuck" in text and "Giver: Hold->Stuck" in text
+    assert float(root.find("testsuite").get("time")) >= 0  # type: ignore[union-attr, arg-type]
+
+
+def test_cli_github_prints_error_annotations(tmp_path: Path) -> None:
+    """`hybrid check --format github` prints ::error lines at the model and exits 10."""
+    from hybrid.cli import main
+
+    summary = tmp_path / "summary.md"
+    model = str(MODELS / "unexpected_deadlock.ha")
+    code = subprocess.run(
+        [sys.executable, "-m", "hybrid", "check", model, "--format", "github", "--quiet"],
+        capture_output=True,
+        text=True,
+        env={**_env(), "GITHUB_STEP_SUMMARY": str(summary)},
+    )
+    assert code.returncode == 10
+    errors = [line for line in code.stdout.splitlines() if line.startswith("::error ")]
+    assert len(errors) == 1 and errors[0].startswith(f"::error file={model},line=1,title=")
+    assert "Stuck Stuck" in errors[0]
+    assert "**FAIL** | deadlock_free" in summary.read_text(encoding="utf-8")
+    assert main is not None
+
+
+def _env() -> dict[str, str]:
+    import os
+
+    return {k: v for k, v in os.environ.items() if not k.startswith("GITHUB_")}
