@@ -42,7 +42,8 @@ def render_diagnostic(
         head = f"{severity}: {message}"
         return head if hint is None else f"{head}\nhint: {hint}"
     lines = [f"{span}: {severity}: {message}"]
-    source_lines = text.splitlines() if text is not None else []
+    # Split on "\n" only, as the parser counts lines (splitlines also splits on \f, \x1c, ...).
+    source_lines = [line.rstrip("\r") for line in text.split("\n")] if text is not None else []
     if 1 <= span.line <= len(source_lines):
         source = source_lines[span.line - 1].expandtabs(1)
         number = str(span.line)

@@ -84,7 +84,7 @@ def _span_at(text: str, filename: str, pos: int, width: int = 1) -> Span:
 def _prescan(text: str, filename: str) -> tuple[int, int] | None:
     """Reject unterminated comments, deep nesting and empty files; return an unclosed ``{``.
 
-    The result is the (line, col) of the first bracket that is never closed, for hints.
+    The result is the (line, col) of the innermost bracket that is never closed, for hints.
     """
     stack: list[int] = []
     significant = False
@@ -124,7 +124,7 @@ def _prescan(text: str, filename: str) -> tuple[int, int] | None:
             Span(filename, 1, 1),
             hint="start with `automaton Name { initial mode M {} }`, or see docs/language.md",
         )
-    return _position(text, stack[0]) if stack else None
+    return _position(text, stack[-1]) if stack else None
 
 
 def _check_depth(tree: Tree[Token], filename: str) -> None:
@@ -236,6 +236,12 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
         "system { r[1..3] = R() }",
         "system { r[i = 1..3] = R() }",
     ],
+    (None, "a mode holds `flow` and `invariant` lines"): [
+        "automaton A { mode M { mode N {} } }",
+        "automaton A { mode M { edge M -> M } }",
+        "automaton A { mode M { var x: real } }",
+        "automaton A { mode M { initial mode N {} } }",
+    ],
     ("modes, edges and variables belong inside an automaton or a template", _TOP): [
         "mode M {}",
         "var x: real",
@@ -245,8 +251,15 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
     ],
 }
 
+#: Our names for the terminals lark calls ``__ANON_n``.
+_GENERATED = {"__LE": "<=", "__EQ": "==", "__NE": "!=", "__GE": ">=", "__ASSIGN": ":=", "__ARROW": "->", "__DOTS": ".."}
+
 _EXPRESSION_START = frozenset({"NAME", "NUMBER", "LPAR", "MINUS", "NOT", "TRUE", "FALSE", "IF"})
 _OPERATORS = frozenset({"PLUS", "STAR", "SLASH", "CIRCUMFLEX"})
+_ALL_OPERATORS = _OPERATORS | {"MINUS", "LESSTHAN", "MORETHAN", "AND", "OR", "__LE", "__EQ", "__NE", "__GE"}
+_NAME_SUFFIXES = frozenset({"QUOTE", "DOT", "LPAR", "LSQB"})
+_TOP = frozenset({"CONST", "CHANNEL", "TEMPLATE", "AUTOMATON", "SYSTEM", "CHECK"})
+_BODY = frozenset({"VAR", "FLOW", "MODE", "EDGE"})
 
 _NAME_NOUNS = {
     "edge": "a mode name",
@@ -282,6 +295,8 @@ _CHARACTER_HINTS = {
 
 
 def _terminal_repr(name: str) -> str:
+    if name in _GENERATED:
+        return f'"{_GENERATED[name]}"'
     if name == "NAME":
         return "a name"
     if name == "NUMBER":
@@ -297,16 +312,33 @@ def _terminal_repr(name: str) -> str:
     return name
 
 
+def _canonical(names: set[str]) -> set[str]:
+    """Rename lark's generated terminal names (``__ANON_4``) by their text."""
+    by_raw = {f'"{text}"': name for name, text in _GENERATED.items()}
+    out = set()
+    for name in names:
+        raw = next((t.pattern.raw for t in grammar().terminals if t.name == name), None)
+        out.add(by_raw.get(raw or "", name))
+    return out
+
+
 def _describe_expected(expected: set[str], previous: str | None) -> str:
-    names = set(expected)
+    """Say what the parser would have accepted, grouping long lists into words."""
+    names = _canonical(expected)
     parts: list[str] = []
-    if _EXPRESSION_START <= names:
+    if {"NAME", "NUMBER", "LPAR", "MINUS"} <= names:
         names -= _EXPRESSION_START
         parts.append("an expression")
-    if _OPERATORS <= names:
-        names -= _OPERATORS | {"MINUS", "LESSTHAN", "MORETHAN", "AND", "OR"}
-        names -= {t.name for t in grammar().terminals if t.pattern.raw in ('"=="', '"!="', '"<="', '">="')}
-        parts.append("an operator")
+    if len(names) > 7:
+        if _OPERATORS <= names:
+            names -= _ALL_OPERATORS | _NAME_SUFFIXES
+            parts.append("an operator")
+        if _TOP <= names:
+            names -= _TOP | {"BROADCAST", "$END"}
+            parts.append("another declaration (const, channel, template, automaton, system, check)")
+        if _BODY <= names:
+            names -= _BODY | {"INITIAL", "URGENT"}
+            parts.append("another declaration (var, flow, mode, edge)")
     rendered = []
     for name in sorted(names, key=_terminal_repr):
         if name == "NAME" and previous in _NAME_NOUNS:
@@ -318,9 +350,7 @@ def _describe_expected(expected: set[str], previous: str | None) -> str:
         return "something else"
     if len(parts) == 1:
         return parts[0]
-    if len(parts) > 10:
-        return "one of " + ", ".join(parts[:10]) + ", ..."
-    return "one of " + ", ".join(parts)
+    return "one of " + ", ".join(parts[:12]) + (", ..." if len(parts) > 12 else "")
 
 
 _PREVIOUS = re.compile(r"(->|:=|[A-Za-z_][A-Za-z_0-9]*|\S)\s*$")
@@ -329,6 +359,56 @@ _PREVIOUS = re.compile(r"(->|:=|[A-Za-z_][A-Za-z_0-9]*|\S)\s*$")
 def _previous_token(text: str, pos: int) -> str | None:
     match = _PREVIOUS.search(text, 0, pos) if pos > 0 else None
     return match.group(1) if match else None
+
+
+def _rule_label(token_type: str, expected: set[str]) -> tuple[str | None, str] | None:
+    """Recognise mistakes that look the same in every context (``=`` for ``==``)."""
+    if token_type in ("EQUAL", "__EQ") and "__ASSIGN" in expected:
+        return ("a reset needs ':=', not '='", _RESET)
+    if token_type == "EQUAL" and "__EQ" in expected:
+        return ("'=' declares; to compare, write '=='", _COMPARE)
+    if token_type == "__EQ" and "EQUAL" in expected:
+        return ("a declaration takes its value with '=', not '=='", _DECLARE)
+    if token_type in ("WHEN", "DO") and "SYNC" in expected:
+        return (None, _CLAUSES)
+    return None
+
+
+@functools.cache
+def _example_index() -> dict[tuple[object, ...], tuple[str | None, str]]:
+    """Parse every bad example once and index it by the tokens the parser would accept.
+
+    Lark's own ``match_examples`` compares parser states, and so the depth of the parser
+    stack, which changes with every optional part written before the error (`initial`,
+    template parameters, earlier declarations); the set of acceptable tokens, with the
+    unexpected token, identifies the situation in every context.
+    """
+    index: dict[tuple[object, ...], tuple[str | None, str]] = {}
+    for label, examples in SYNTAX_EXAMPLES.items():
+        for example in examples:
+            try:
+                grammar().parse(example)
+            except (UnexpectedToken, UnexpectedEOF) as error:
+                key = _example_key(error)
+                index.setdefault(key + (error.token.type,), label)
+                index.setdefault(key, label)
+            except UnexpectedInput:
+                continue
+    return index
+
+
+def _example_key(error: UnexpectedInput) -> tuple[object, ...]:
+    accepts = getattr(error, "accepts", None) or getattr(error, "expected", None) or ()
+    return (frozenset(accepts),)
+
+
+def _match_example(error: UnexpectedInput) -> tuple[str | None, str] | None:
+    """Return the (message, hint) of the bad example that fails like ``error``, if any."""
+    index = _example_index()
+    key = _example_key(error)
+    token = getattr(error, "token", None)
+    label = index.get(key + (getattr(token, "type", None),))
+    return label if label is not None else index.get(key)
 
 
 def _syntax_error(
@@ -359,30 +439,27 @@ def _syntax_error(
         pos = token.start_pos if token.start_pos is not None else 0
         span = _span_at(text, filename, pos, max(1, len(str(token))))
         shown = f"'{token}'"
-    expected = set(getattr(error, "expected", None) or getattr(error, "accepts", None) or ())
+    accepts = getattr(error, "accepts", None) or getattr(error, "expected", None) or set()
+    expected = set(accepts)
     previous = _previous_token(text, pos)
     message = f"unexpected {shown}; expected {_describe_expected(expected, previous)}"
-    if token.type == "NAME" and "NAME" not in expected and str(token) not in KEYWORDS:
-        keywords = sorted(
-            _terminal_repr(t).strip('"') for t in expected if _terminal_repr(t).startswith('"')
-        )
+    keywords = sorted(
+        r.strip('"') for r in map(_terminal_repr, expected) if re.fullmatch(r'"[a-z-]+"', r)
+    )
+    if token.type == "NAME" and "NAME" not in expected and keywords:
         message = f"unknown keyword '{token}'; expected {_describe_expected(expected, previous)}"
         close = difflib.get_close_matches(str(token), keywords, n=1)
         if close:
             hint = f"did you mean '{close[0]}'?"
-    label = None
-    if error.state is not None:
-        try:
-            label = error.match_examples(grammar().parse, SYNTAX_EXAMPLES, use_accepts=True)
-        except Exception:  # noqa: BLE001 - a failing example must never hide the real error
-            label = None
+    label = _rule_label(next(iter(_canonical({token.type}))), _canonical(expected)) or _match_example(error)
     if label is not None:
         custom, table_hint = label
         if custom is not None:
             message = f"{custom} (found {shown})"
         hint = table_hint if hint is None else f"{hint}; {table_hint}"
-    if unclosed is not None and (at_end or token.type in ("MODE", "EDGE", "TEMPLATE", "AUTOMATON", "SYSTEM", "CHECK")):
+    if unclosed is not None:
         line, col = unclosed
-        note = f"the bracket at line {line}, column {col} is never closed"
+        bracket = text.split("\n")[line - 1][col - 1]
+        note = f"is a closing bracket missing? the '{bracket}' at line {line}, column {col} is never closed"
         hint = note if hint is None else f"{hint}; {note}"
     return DslSyntaxError(message, span, hint=hint)

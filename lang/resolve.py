@@ -240,7 +240,9 @@ class _Resolver:
             elif isinstance(item, s.Instance):
                 self.add_instances(item)
         if not self.automata:
-            span = None
+            span = items[0].span if items else None
+            if self.templates:
+                span = next(iter(self.templates.values())).name_span
             msg = "the system has no instance"
             hint = "declare an `automaton Name { ... }`, or instantiate a template in `system { r = T() }`"
             if self.templates:
@@ -325,7 +327,11 @@ class _Resolver:
             raise DslTypeError(msg, source.span, hint="use numbers, constants and parameters only")
         value = expr.value
         if isinstance(value, bool) or value.denominator != 1:
-            msg = f"{what} must be an integer, but {self.quoted(source.span)} is {_format_value(value)}"
+            shown = self.quoted(source.span)
+            if shown.strip("'") == _format_value(value):
+                msg = f"{what} must be an integer, but {shown} is not"
+            else:
+                msg = f"{what} must be an integer, but {shown} is {_format_value(value)}"
             raise DslTypeError(msg, source.span)
         if at_least is not None and value < at_least:
             msg = f"{what} must be at least {at_least}, but {self.quoted(source.span)} is {value}"
@@ -568,7 +574,7 @@ class _Resolver:
         arguments: tuple[Fraction | bool | str, ...],
         span: Span,
     ) -> Automaton:
-        where = f"'{instance}'"
+        where = f"template '{body.name}'" if params or body.params else f"automaton '{instance}'"
         for p_index, param in enumerate(body.params):
             if any(q.name == param.name for q in body.params[:p_index]):
                 msg = f"template '{body.name}' has two parameters named '{param.name}'"
@@ -609,15 +615,15 @@ class _Resolver:
                 raise DslNameError(msg, mode.name_span, hint="give modes and variables different names")
             mode_spans[mode.name] = mode.name_span
         if not body.modes:
-            msg = f"automaton {where} has no mode"
+            msg = f"{where} has no mode"
             raise DslNameError(msg, body.name_span, hint="declare one, as in `initial mode Idle {}`")
         initial = [m for m in body.modes if m.initial]
         if not initial:
-            msg = f"automaton {where} has no initial mode"
+            msg = f"{where} has no initial mode"
             hint = f"mark the mode to start in as `initial mode {body.modes[0].name} {{ ... }}`"
             raise DslNameError(msg, body.name_span, hint=hint)
         if len(initial) > 1:
-            msg = f"automaton {where} has two initial modes, '{initial[0].name}' and '{initial[1].name}'"
+            msg = f"{where} has two initial modes, '{initial[0].name}' and '{initial[1].name}'"
             raise DslNameError(msg, initial[1].name_span, hint="an automaton starts in exactly one mode")
 
         # flows

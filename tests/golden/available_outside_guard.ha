@@ -1,0 +1,6 @@
+channel c: bool
+automaton A {
+  initial mode Idle {
+    invariant not available(c)
+  }
+}

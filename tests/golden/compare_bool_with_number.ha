@@ -1,0 +1,5 @@
+automaton Lamp {
+  var lit: bool = false
+  initial mode Off {}
+  edge Off -> Off when lit == 1
+}

@@ -1,0 +1,2 @@
+const total = 2 * n
+const n = 3

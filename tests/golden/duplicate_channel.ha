@@ -1,0 +1,2 @@
+channel c: bool
+broadcast channel c: int

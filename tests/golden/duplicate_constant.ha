@@ -1,0 +1,3 @@
+const N = 3
+const gain = 1
+const N = 4

@@ -1,0 +1,2 @@
+template Robot(id: int) { initial mode Idle {} }
+template Robot(id: int) { initial mode Busy {} }

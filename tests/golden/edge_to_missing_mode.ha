@@ -1,0 +1,5 @@
+automaton Lamp {
+  initial mode Off {}
+  mode On {}
+  edge Off -> Onn
+}

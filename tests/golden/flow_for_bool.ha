@@ -1,0 +1,6 @@
+automaton Lamp {
+  var lit: bool = false
+  initial mode Off {
+    flow lit' = 1
+  }
+}

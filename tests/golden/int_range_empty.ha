@@ -1,0 +1,4 @@
+automaton Counter {
+  var n: int[5..1] = 3
+  initial mode Count {}
+}

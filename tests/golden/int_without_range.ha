@@ -1,0 +1,4 @@
+automaton Counter {
+  var n: int = 0
+  initial mode Count {}
+}

@@ -1,0 +1,6 @@
+automaton Tank {
+  var level: real = 0
+  initial mode Filling {
+    flow level' = 2x
+  }
+}

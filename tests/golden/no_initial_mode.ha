@@ -1,0 +1,4 @@
+automaton Lamp {
+  mode Off {}
+  mode On {}
+}

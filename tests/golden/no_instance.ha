@@ -1,0 +1,1 @@
+template Robot(id: int) { initial mode Idle {} }

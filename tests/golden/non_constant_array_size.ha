@@ -1,0 +1,1 @@
+channel c[sqrt(4)]: bool

@@ -1,0 +1,4 @@
+automaton Lamp {
+  initial mode Off {}
+}
+check deadlock-free expect passes

@@ -1,0 +1,4 @@
+automaton Robot {
+  var mode: int[0..2] = 0
+  initial mode Idle {}
+}

@@ -1,0 +1,4 @@
+automaton Lamp {
+  initial mode Off {
+  mode On {}
+}

@@ -1,0 +1,6 @@
+automaton Heater {
+  var x: real = 20
+  initial mode Off {
+    invariant (x >= 18 and x <= 22
+  }
+}

@@ -1,0 +1,3 @@
+automaton Lamp {
+  initial state Off {}
+}

@@ -1,0 +1,4 @@
+template Robot(id: int, speed: real) { initial mode Idle {} }
+system {
+  r1 = Robot(1)
+}

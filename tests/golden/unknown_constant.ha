@@ -1,0 +1,2 @@
+const N = 3
+channel c[M]: bool

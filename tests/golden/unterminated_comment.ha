@@ -1,0 +1,5 @@
+automaton Lamp {
+  initial mode Off {}
+}
+/* the On mode comes later
+automaton Other { initial mode M {} }
