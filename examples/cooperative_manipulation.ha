@@ -10,6 +10,7 @@ const N = 4           // number of robots
 const gain = 1        // attraction to the box
 const speed = 0.2     // transport speed
 const reach = 0.1     // close enough to the box to dock
+const lose = reach    // contact is lost at this offset; lose > reach adds hysteresis (simulation)
 
 template Pusher(id: int) {
   var x: real in [-5, 5]        // offset from the robot's contact point on the box
@@ -22,13 +23,13 @@ template Pusher(id: int) {
   mode Wait {}
   mode Transport {
     flow x' in [-speed, speed]  // pushing: the contact may slip
-    invariant abs(x) <= reach
+    invariant abs(x) <= lose
   }
   mode Lost {}
 
   edge Dock -> Wait when abs(x) <= reach do ready := true
   edge Wait -> Transport sync all_ready
-  edge Transport -> Lost when abs(x) >= reach do ready := false
+  edge Transport -> Lost when abs(x) >= lose do ready := false
   edge Lost -> Dock sync all_lost
 }
 

@@ -680,6 +680,8 @@ class _Engine:
         self.channels = {c.name: c for c in network.channels}
         self.kinds = {v.name: v for v in network.variables}
         self._atoms: dict[Compare, tuple[Fn, frozenset[str]]] = {}
+        self._owners: dict[Compare, frozenset[int]] = {}
+        self.var_owner = {v.name: i for i, a in enumerate(network.automata) for v in a.variables}
         self.modes: list[list[_ModeCode]] = [[self._mode(a, m.name) for m in a.modes] for a in self.instances]
         self.edges: list[list[_EdgeCode]] = [
             [self._edge(i, k, e) for k, e in enumerate(a.edges)] for i, a in enumerate(self.instances)
@@ -757,6 +759,14 @@ class _Engine:
             cached = (self.raw.compile(Binary("-", node.left, node.right)), free_vars(node))
             self._atoms[node] = cached
         return _Atom(node, cached[0], rising, falling, cached[1])
+
+    def atom_owners(self, node: Compare) -> frozenset[int]:
+        """The instances whose variables ``node`` reads."""
+        owners = self._owners.get(node)
+        if owners is None:
+            owners = frozenset(self.var_owner[v] for v in free_vars(node) if v in self.var_owner)
+            self._owners[node] = owners
+        return owners
 
     def product(self, key: tuple[int, ...]) -> _Product:
         """Return the product mode ``key`` (a mode index per instance), built once."""
@@ -1012,8 +1022,9 @@ class _Engine:
             st.modes[ec.inst] = self.mode_index[ec.inst][ec.edge.target]
         for ec in jump.parts:
             self.enter(st, ec.inst)
-        assigned = out.assigned
-        st.crossed = {n: s for n, s in st.crossed.items() if not (self._atoms[n][1] & assigned)}
+        # a crossing's right-limit holds only while the flows of the variables it reads stay
+        movers = frozenset(ec.inst for ec in jump.parts)
+        st.crossed = {n: s for n, s in st.crossed.items() if not (self.atom_owners(n) & movers)}
         self.refresh_available(st)
 
     def delay(self, channel: str) -> float:
@@ -1042,7 +1053,9 @@ class _Engine:
             if not pred.at(st.crossed)(st.t, st.y, st.d, st.a):
                 a = self.instances[i]
                 mode = a.modes[prod.key[i]].name
-                return f"the invariant of {a.name} in {mode} ({pretty(pred.expr)}) would be violated"
+                now = pred.fn(st.t, st.y, st.d, st.a)
+                return (f"the invariant of {a.name} in {mode} ({pretty(pred.expr)}) "
+                        f"{'is about to become false' if now else 'is false'}")
         return None
 
     def enabled(self, prod: _Product, st: _State) -> list[tuple[_Jump, _Outcome]]:
@@ -1156,7 +1169,11 @@ class _Flow:
             solver = _Uniform(base, t0, y0, t_end, sim.max_step)
         sim.rhs = rhs
         tol = eng.tol
-        arm = tol / 2
+        # An atom within `arm` of its boundary when the flow starts is disarmed: it counts
+        # only once it leaves the band |h| <= tol / 2, located where h = +-tol / 2, where
+        # the tolerant comparisons still see it on its boundary.
+        arm = 2 * tol
+        band = tol / 2
         h_old = [atom.h(t0, st.y, d, a) for atom in atoms]
         armed = [abs(v) > arm for v in h_old]
         for k, atom in enumerate(atoms):
@@ -1184,11 +1201,11 @@ class _Flow:
                             sol = sol or solver.dense_output()
                             root = _root(atom.h, sol, d, a, t_old, t_new, 0.0)
                             hits.append((root, k, 1 if rising else -1))
-                elif abs(hn) > tol:
+                elif abs(hn) > band:
                     side = 1 if hn > 0 else -1
                     if atom.rising if side > 0 else atom.falling:
                         sol = sol or solver.dense_output()
-                        root = _root(atom.h, sol, d, a, t_old, t_new, side * tol)
+                        root = _root(atom.h, sol, d, a, t_old, t_new, side * band)
                         hits.append((root, k, side))
                     else:
                         armed[k] = True
