@@ -45,7 +45,8 @@ def dump(network: Network) -> str:
     True
     """
     parts: list[str] = []
-    header = f"// Written by lang.dump from {network.source}." if network.source else "// Written by lang.dump."
+    source = " ".join(network.source.splitlines()) if network.source else None
+    header = f"// Written by lang.dump from {source}." if source else "// Written by lang.dump."
     parts.append(header)
     if network.parameters:
         parts.append("\n".join(f"const {name} = {_value(value)}" for name, value in network.parameters))

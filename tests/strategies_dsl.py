@@ -1,0 +1,299 @@
+"""Hypothesis strategies for DSL text: token soup, mutated examples, and valid random models.
+
+* ``token_soup()``: random text from an alphabet of DSL tokens, punctuation and junk;
+* ``mutated_examples()``: a shipped example with random insertions, deletions and swaps;
+* ``valid_models()``: a random model that is valid by construction (typed expressions,
+  one initial mode, channels used consistently), for round-trip tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hypothesis import strategies as st
+
+__all__ = ["EXAMPLE_TEXTS", "TOKENS", "mutated_examples", "token_soup", "valid_models"]
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+EXAMPLE_TEXTS = tuple(p.read_text(encoding="utf-8") for p in sorted(EXAMPLES.glob("*.ha")))
+
+KEYWORDS = (
+    "const channel broadcast capacity immediate delayed template automaton from var real clock bool int "
+    "chan label flow initial urgent mode invariant edge when do sync send receive system in check "
+    "deadlock-free reachable unreachable always within expect holds violated unknown and or not if then "
+    "else true false available abs min max sqrt exp log sin cos tan time"
+).split()
+PUNCTUATION = "( ) [ ] { } , : := = == != < <= > >= -> + - * / ^ ' . .. // /* */".split()
+NAMES = ("x", "y", "A", "B", "M", "N", "c", "robot", "robot1", "i", "Robot", "k", "_", "x1")
+NUMBERS = ("0", "1", "2", "0.5", "10", "1e3", "1e-2", "2x", "1e", "3.", "007", "1e99999", "123456789012345678901234")
+JUNK = ("$", "@", "#", ";", "&&", "||", "!", '"', "\t", "\r\n", "\x00", "\u2032", "\ufeff", "é", "\\", "`", "~", "%")
+TOKENS = tuple(KEYWORDS + PUNCTUATION + list(NAMES) + list(NUMBERS) + list(JUNK) + ["\n", " "])
+
+
+def token_soup() -> st.SearchStrategy[str]:
+    """Random text: DSL tokens, punctuation and junk, separated by random whitespace."""
+    separator = st.sampled_from(["", " ", " ", "\n", "  "])
+    return st.lists(st.tuples(st.sampled_from(TOKENS), separator), max_size=60).map(
+        lambda parts: "".join(t + s for t, s in parts)
+    )
+
+
+@st.composite
+def mutated_examples(draw: st.DrawFn) -> str:
+    """A shipped example with a few random character- and token-level mutations."""
+    text = draw(st.sampled_from(EXAMPLE_TEXTS))
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["insert", "delete", "swap", "replace", "duplicate", "truncate"]))
+        if not text:
+            break
+        pos = draw(st.integers(0, len(text) - 1))
+        if kind == "insert":
+            text = text[:pos] + draw(st.sampled_from(TOKENS)) + text[pos:]
+        elif kind == "delete":
+            text = text[:pos] + text[pos + draw(st.integers(1, 12)) :]
+        elif kind == "replace":
+            text = text[:pos] + draw(st.sampled_from(TOKENS + tuple("(){}[]=-'.:,"))) + text[pos + 1 :]
+        elif kind == "truncate":
+            text = text[:pos]
+        elif kind == "duplicate":
+            lines = text.split("\n")
+            line = draw(st.integers(0, len(lines) - 1))
+            lines.insert(line, lines[line])
+            text = "\n".join(lines)
+        else:
+            words = text.split(" ")
+            if len(words) > 2:
+                a = draw(st.integers(0, len(words) - 1))
+                b = draw(st.integers(0, len(words) - 1))
+                words[a], words[b] = words[b], words[a]
+                text = " ".join(words)
+    return text
+
+
+# ---- valid random models -------------------------------------------------------------
+
+_LITERALS = ("0", "1", "2", "3", "0.5", "0.25", "1.5", "10", "1/3", "2/7", "1e-2")
+_NONZERO = ("1", "2", "3", "0.5", "4", "1.5")
+
+
+@dataclass
+class _Body:
+    """What a random body may mention: its variables by type, constants and parameters."""
+
+    reals: list[str] = field(default_factory=list)  # real and clock variables
+    ints: list[str] = field(default_factory=list)
+    bools: list[str] = field(default_factory=list)
+    num_consts: list[str] = field(default_factory=list)  # numeric constants and parameters
+    int_consts: list[str] = field(default_factory=list)
+    bool_consts: list[str] = field(default_factory=list)
+
+
+@st.composite
+def _num(draw: st.DrawFn, body: _Body, depth: int = 2, integer: bool = False) -> str:
+    atoms: list[str] = list(_LITERALS[:4] if integer else _LITERALS)
+    atoms += body.ints + body.int_consts
+    if not integer:
+        atoms += body.reals + body.num_consts + ["time"]
+    if depth <= 0:
+        return draw(st.sampled_from(atoms))
+    choice = draw(st.integers(0, 9 if not integer else 6))
+    sub = _num(body, depth - 1, integer)
+    if choice <= 2:
+        return draw(st.sampled_from(atoms))
+    if choice == 3:
+        return f"-{draw(sub)}" if draw(st.booleans()) else f"-({draw(sub)})"
+    if choice == 4:
+        op = draw(st.sampled_from(["+", "-", "*"]))
+        return f"{draw(sub)} {op} {draw(sub)}"
+    if choice == 5:
+        func = draw(st.sampled_from(["abs", "min", "max"]))
+        args = [draw(sub)] if func == "abs" else [draw(sub) for _ in range(draw(st.integers(1, 3)))]
+        return f"{func}({', '.join(args)})"
+    if choice == 6:
+        return f"(if {draw(_bool(body, depth - 1))} then {draw(sub)} else {draw(sub)})"
+    if choice == 7:
+        return f"({draw(sub)}) / {draw(st.sampled_from(_NONZERO))}"
+    if choice == 8:
+        return f"({draw(sub)}) ^ {draw(st.sampled_from(['0', '1', '2', '3']))}"
+    return f"{draw(st.sampled_from(['sqrt', 'exp', 'sin', 'cos']))}({draw(sub)})"
+
+
+@st.composite
+def _bool(draw: st.DrawFn, body: _Body, depth: int = 2, guard: list[str] | None = None) -> str:
+    atoms = ["true", "false"] + body.bools + body.bool_consts
+    atoms += [f"available({c})" for c in guard or ()]
+    if depth <= 0:
+        return draw(st.sampled_from(atoms))
+    choice = draw(st.integers(0, 6))
+    sub = _bool(body, depth - 1, guard)
+    if choice == 0:
+        return draw(st.sampled_from(atoms))
+    if choice in (1, 2):
+        op = draw(st.sampled_from(["<", "<=", ">", ">=", "==", "!="]))
+        return f"{draw(_num(body, depth - 1))} {op} {draw(_num(body, depth - 1))}"
+    if choice == 3:
+        return f"not {draw(sub)}" if draw(st.booleans()) else f"not ({draw(sub)})"
+    if choice == 4:
+        op = draw(st.sampled_from(["and", "or"]))
+        rest = [f"{op} ({draw(sub)})" if draw(st.booleans()) else f"{op} {draw(sub)}" for _ in range(draw(st.integers(1, 2)))]
+        return " ".join([draw(sub), *rest])
+    if choice == 5:
+        return f"({draw(sub)}) == {draw(st.sampled_from(['true', 'false']))}"
+    return f"(if {draw(sub)} then {draw(sub)} else {draw(sub)})"
+
+
+@dataclass
+class _Channels:
+    """Channels of a random model: (name, type, broadcast) and who may receive on each."""
+
+    declared: list[tuple[str, str, bool]] = field(default_factory=list)
+    receiver: dict[str, str] = field(default_factory=dict)  # point-to-point channel -> instance
+
+
+@st.composite
+def _automaton_body(
+    draw: st.DrawFn, body: _Body, channels: _Channels, instance_names: list[str], labels: list[str]
+) -> str:
+    lines: list[str] = []
+    kinds = draw(st.lists(st.sampled_from(["real", "clock", "bool", "int"]), max_size=4))
+    for n, kind in enumerate(kinds):
+        name = f"v{n}"
+        if kind == "real":
+            body.reals.append(name)
+            init = draw(st.sampled_from(["", " = 0", " = 2.5", " = -1", " in [0, 1]", " in [-2, 1/3]"]))
+        elif kind == "clock":
+            body.reals.append(name)
+            init = draw(st.sampled_from(["", " = 0", " = 1"]))
+        elif kind == "bool":
+            body.bools.append(name)
+            init = draw(st.sampled_from(["", " = true", " = false"]))
+        else:
+            body.ints.append(name)
+            kind = draw(st.sampled_from(["int[0..3]", "int[-2..2]", "int[0..0]"]))
+            low, high = kind[4:-1].split("..")
+            init = draw(st.sampled_from(["", f" = {low}", f" in [{low}, {high}]"]))
+        lines.append(f"  var {name}: {kind}{init}")
+    if body.reals and draw(st.booleans()):
+        lines.append(f"  flow {draw(st.sampled_from(body.reals))}' = {draw(_num(body, 1))}")
+    mode_count = draw(st.integers(1, 4))
+    modes = [f"M{i}" for i in range(mode_count)]
+    initial = draw(st.integers(0, mode_count - 1))
+    for i, mode in enumerate(modes):
+        flags = ("initial " if i == initial else "") + ("urgent " if draw(st.integers(0, 5)) == 0 else "")
+        inner = []
+        flowing = draw(st.lists(st.sampled_from(body.reals), unique=True)) if body.reals else []
+        if flowing:
+            parts = []
+            for v in flowing:
+                if draw(st.booleans()):
+                    parts.append(f"{v}' = {draw(_num(body, 2))}")
+                else:
+                    low = draw(_num(body, 1))
+                    parts.append(f"{v}' in [{low}, ({low}) + abs({draw(_num(body, 1))})]")
+            inner.append("    flow " + ", ".join(parts))
+        for _ in range(draw(st.integers(0, 2))):
+            inner.append(f"    invariant {draw(_bool(body, 2))}")
+        lines.append(f"  {flags}mode {mode} {{" + ("\n" + "\n".join(inner) + "\n  }" if inner else "}"))
+    me = instance_names[0]
+    readable = [c for c, _, b in channels.declared if b or channels.receiver.get(c) in (None, me)]
+    for _ in range(draw(st.integers(0, 5))):
+        source, target = draw(st.sampled_from(modes)), draw(st.sampled_from(modes))
+        text = f"  {'urgent ' if draw(st.integers(0, 5)) == 0 else ''}edge {source} -> {target}"
+        if draw(st.booleans()):
+            text += f" when {draw(_bool(body, 2, guard=readable))}"
+        actions = []
+        for _ in range(draw(st.integers(0, 3))):
+            kind = draw(st.sampled_from(["assign", "send", "receive"]))
+            if kind == "assign" and body.reals + body.ints + body.bools:
+                var = draw(st.sampled_from(body.reals + body.ints + body.bools))
+                if var in body.bools:
+                    value = draw(_bool(body, 1))
+                else:
+                    value = draw(_num(body, 1, integer=var in body.ints))
+                actions.append(f"{var} := {value}")
+            elif kind == "send" and channels.declared:
+                name, type_, _ = draw(st.sampled_from(channels.declared))
+                value = draw(_bool(body, 1)) if type_ == "bool" else draw(_num(body, 1, integer=type_ == "int"))
+                actions.append(f"send {name}({value})")
+            elif kind == "receive":
+                options = []
+                for name, type_, _ in channels.declared:
+                    if name not in readable:
+                        continue
+                    pool = {"bool": body.bools, "int": body.ints, "real": [v for v in body.reals]}[type_]
+                    options += [(name, v) for v in pool]
+                if options:
+                    name, var = draw(st.sampled_from(options))
+                    actions.append(f"receive {name}({var})")
+                    if not dict((c, b) for c, _, b in channels.declared)[name]:
+                        channels.receiver.setdefault(name, me)
+        if actions:
+            text += " do " + ", ".join(actions)
+        if labels and draw(st.booleans()):
+            text += f" sync {draw(st.sampled_from(labels))}"
+        lines.append(text)
+    if any("available(" in line for line in lines):
+        for name, _, broadcast in channels.declared:
+            if not broadcast and any(f"available({name})" in line for line in lines):
+                channels.receiver.setdefault(name, me)
+    return "\n".join(lines)
+
+
+@st.composite
+def valid_models(draw: st.DrawFn) -> str:
+    """A random model that parses: constants, channels, automata or template instances, checks."""
+    out: list[str] = []
+    consts: _Body = _Body()
+    for n in range(draw(st.integers(0, 3))):
+        value = draw(st.sampled_from(["1", "-2", "0.5", "1/3", "true", "false", "2 * 3", "-(1/4)"]))
+        out.append(f"const k{n} = {value}")
+        if value in ("true", "false"):
+            consts.bool_consts.append(f"k{n}")
+        else:
+            consts.num_consts.append(f"k{n}")
+            if "/" not in value and "." not in value:
+                consts.int_consts.append(f"k{n}")
+    channels = _Channels()
+    for n in range(draw(st.integers(0, 3))):
+        type_ = draw(st.sampled_from(["bool", "int", "real"]))
+        broadcast = draw(st.booleans())
+        tail = draw(st.sampled_from(["", " capacity 2", " delayed", " delayed <= 3", " immediate"]))
+        if draw(st.integers(0, 3)) == 0:
+            out.append(f"{'broadcast ' if broadcast else ''}channel a{n}[2]: {type_}{tail}")
+            channels.declared += [(f"a{n}[0]", type_, broadcast), (f"a{n}[1]", type_, broadcast)]
+        else:
+            out.append(f"{'broadcast ' if broadcast else ''}channel c{n}: {type_}{tail}")
+            channels.declared.append((f"c{n}", type_, broadcast))
+    labels = draw(st.lists(st.sampled_from(["go", "stop", "l[1]", "l[2]", "sync_all"]), max_size=3, unique=True))
+    instances: list[str] = []
+    for n in range(draw(st.integers(1, 3))):
+        body = _Body(num_consts=list(consts.num_consts), int_consts=list(consts.int_consts), bool_consts=list(consts.bool_consts))
+        if draw(st.booleans()):
+            name = f"A{n}"
+            instances.append(name)
+            out.append(f"automaton {name} {{\n{draw(_automaton_body(body, channels, [name], labels))}\n}}")
+        else:
+            count = draw(st.integers(1, 2))
+            names = [f"r{n}[{i}]" for i in range(1, count + 1)]
+            body.num_consts.append("p")
+            body.int_consts.append("p")
+            body.bool_consts.append("q")
+            # Each copy may receive: give the copies broadcast channels only for receiving.
+            shared = _Channels([c for c in channels.declared if c[2]], channels.receiver)
+            text = draw(_automaton_body(body, shared, names, labels + ["mine"]))
+            out.append(f"template T{n}(p: int, q: bool, mine: label) {{\n{text}\n}}")
+            out.append(f"system {{\n  r{n}[i in 1..{count}] = T{n}(i, {draw(st.sampled_from(['true', 'false']))}, go)\n}}")
+            instances += names
+    for n in range(draw(st.integers(0, 3))):
+        kind = draw(st.sampled_from(["deadlock-free", "reachable", "unreachable", "always"]))
+        text = f"check {'p' + str(n) + ': ' if draw(st.booleans()) else ''}{kind}"
+        if kind != "deadlock-free":
+            instance = draw(st.sampled_from(instances))
+            text += f" {instance}.M0 or time >= {draw(st.sampled_from(['0', '1.5']))}"
+        if draw(st.booleans()):
+            text += f" within {draw(st.integers(0, 9))}"
+        if draw(st.booleans()):
+            text += f" expect {draw(st.sampled_from(['holds', 'violated', 'unknown']))}"
+        out.append(text)
+    return "\n".join(out) + "\n"
