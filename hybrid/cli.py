@@ -228,20 +228,122 @@ def _parameters(network: Network) -> dict[str, Any]:
 @MODEL
 @PARAM
 @click.option("--until", type=click.FloatRange(min=0), default=10.0, show_default=True, help="Model time to simulate.")
+@click.option("--seed", type=int, help="Seed of every random choice (ranged initial values, --choice/--rect random, delays).")
+@click.option("--policy", type=click.Choice(["eager", "lazy"]), default="eager", show_default=True,
+              help="eager: jump as soon as an edge is enabled; lazy: stay while the invariant allows.")
+@click.option("--method", type=click.Choice(["RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF"]), default="RK45",
+              show_default=True, help="The scipy ODE solver.")
+@click.option("--rtol", type=click.FloatRange(min=0, min_open=True), default=1e-10, show_default=True)
+@click.option("--atol", type=click.FloatRange(min=0, min_open=True), default=1e-12, show_default=True)
+@click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="Sample on this grid (default: every solver step).")
+@click.option("--max-step", type=click.FloatRange(min=0, min_open=True), help="Longest solver step (default: until/1000).")
+@click.option("--max-jumps", type=click.IntRange(min=1), default=100_000, show_default=True)
+@click.option("--choice", type=click.Choice(["order", "random"]), default="order", show_default=True,
+              help="Among jumps enabled together (urgent first): declaration order, or seeded random.")
+@click.option("--rect", "rectangular", type=click.Choice(["midpoint", "random", "low", "high"]), default="midpoint",
+              show_default=True, help="Constant rate of x' in [a, b] for each dwell.")
+@click.option("--rate", "rates", multiple=True, metavar="VAR=CHOICE",
+              help="Rate of one rectangular variable: midpoint|random|low|high or a number (e.g. robot1.xb=high).")
+@click.option("--initial", type=click.Choice(["random", "midpoint", "low", "high"]), default="random",
+              show_default=True, help="How ranged initial values are chosen.")
+@click.option("--delivery", type=click.Choice(["immediate", "delayed"]), help="Override every channel's delivery.")
+@click.option("--delay", type=click.FloatRange(min=0), help="Transit time on delayed channels (default: seeded random).")
 @click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the output to a file instead of stdout.")
-def simulate_command(file: str, params: tuple[str, ...], until: float, fmt: str, out: str | None) -> None:
-    """Simulate the composed system with scipy's ODE solvers and exact event location."""
+@click.option("--plot", "plot_out", type=click.Path(dir_okay=False), help="Write a figure (FILE.png, .svg or .pdf).")
+@click.option("--vars", "plot_vars", help="Comma-separated variables to plot: robot1.x, x (every instance), x' (rate).")
+@click.option("--replay", "replay_file", type=click.Path(dir_okay=False, exists=True),
+              help="Replay a trace (JSON from `hybrid check --trace-out`) instead of simulating.")
+@click.option("--trace-name", help="Which trace of the --replay file (default: the first).")
+def simulate_command(file: str, params: tuple[str, ...], until: float, seed: int | None, policy: str, method: str,
+                     rtol: float, atol: float, dt: float | None, max_step: float | None, max_jumps: int,
+                     choice: str, rectangular: str, rates: tuple[str, ...], initial: str, delivery: str | None,
+                     delay: float | None, fmt: str, out: str | None, plot_out: str | None, plot_vars: str | None,
+                     replay_file: str | None, trace_name: str | None) -> None:
+    """Simulate the composed system with scipy's ODE solvers and exact event location.
+
+    Exit code 0 when the run reaches --until (or the replayed trace is feasible), 10 when
+    it stops in a deadlock (or the trace is infeasible), 5 when it stops on the Zeno or
+    jump cap.
+    """
     from hybrid import simulate
+    from hybrid.check import EXIT_UNKNOWN, EXIT_VIOLATED
 
     network = _load(file, params)
-    trajectory = simulate.simulate(network, until)
-    if fmt == "json":
-        _emit(json.dumps(trajectory.to_json(), indent=2), out)
-    elif fmt == "csv":
-        _emit(trajectory.to_csv(), out)
-    else:
-        _emit(str(trajectory), out)
+    if delivery is not None:
+        network = network.with_delivery(Delivery(delivery))
+    variables = [v.strip() for v in plot_vars.split(",") if v.strip()] if plot_vars else None
+    try:
+        if replay_file is not None:
+            trace = _read_trace(replay_file, trace_name)
+            result = simulate.replay(network, trace, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step)
+            trajectory = result.trajectory
+            if fmt == "json":
+                doc = result.to_json()
+                doc["source"] = file
+                _emit(json.dumps(doc, indent=2), out)
+            elif fmt == "csv":
+                _emit(trajectory.to_csv(), out)
+            else:
+                _emit(f"{file}: {result}\n{trajectory.summary()}", out)
+            code = EXIT_OK if result.feasible else EXIT_VIOLATED
+        else:
+            rate_map: dict[str, str | float] = {}
+            for item in rates:
+                name, sep, value = item.partition("=")
+                if not sep or not name.strip() or not value.strip():
+                    _fail(f"--rate expects VAR=CHOICE, got {item!r}", EXIT_USAGE)
+                try:
+                    rate_map[name.strip()] = float(value)
+                except ValueError:
+                    rate_map[name.strip()] = value.strip()
+            trajectory = simulate.simulate(
+                network, until, policy=policy, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step,
+                seed=seed, max_jumps=max_jumps, delivery_delay=delay, choice=choice, rectangular=rectangular,
+                rates=rate_map, initial=initial,
+            )
+            if fmt == "json":
+                doc = trajectory.to_json()
+                doc["source"] = file
+                doc["parameters"] = _parameters(network)
+                _emit(json.dumps(doc, indent=2), out)
+            elif fmt == "csv":
+                _emit(trajectory.to_csv(), out)
+            else:
+                _emit(f"{file}: {trajectory.summary()}", out)
+            code = {"until": EXIT_OK, "deadlock": EXIT_VIOLATED}.get(trajectory.stop_reason, EXIT_UNKNOWN)
+        if plot_out is not None:
+            trajectory.plot(plot_out, variables)
+    except HybridError as error:
+        click.echo(render_error(error), err=True)
+        raise _Exit(EXIT_USAGE) from None
+    raise _Exit(code)
+
+
+def _read_trace(path: str, name: str | None) -> Any:
+    """Read one trace from a JSON file: a --trace-out document, a check --format json report, or a trace."""
+    from hybrid.results import Trace
+
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as error:
+        _fail(f"cannot read the trace {path}: {error}", EXIT_USAGE)
+    candidates: list[tuple[str, Any]] = []
+    if isinstance(doc, dict) and "steps" in doc:
+        candidates.append(("", doc))
+    elif isinstance(doc, dict):
+        for entry in doc.get("traces", []) + doc.get("results", []):
+            if isinstance(entry, dict) and isinstance(entry.get("trace"), dict):
+                candidates.append((str(entry.get("name", "")), entry["trace"]))
+    if name is not None:
+        candidates = [c for c in candidates if c[0] == name]
+    if not candidates:
+        which = f" named '{name}'" if name is not None else ""
+        _fail(f"{path} holds no trace{which}; write one with `hybrid check FILE --trace-out {path}`", EXIT_USAGE)
+    try:
+        return Trace.from_json(candidates[0][1])
+    except (KeyError, TypeError, ValueError) as error:
+        _fail(f"{path}: the trace is malformed ({error})", EXIT_USAGE)
 
 
 # --- end simulate -----------------------------------------------------------------------
