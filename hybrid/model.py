@@ -401,8 +401,13 @@ class Network:
                 for c in used:
                     if c not in channels:
                         raise ModelError(f"instance '{a.name}' uses unknown channel '{c}'", e.span)
+        # Readers of every channel in one pass (calling receivers() per channel is quadratic).
+        readers: dict[str, list[str]] = {}
+        for a in self.automata:
+            for read in sorted(_channels_read(a)):
+                readers.setdefault(read, []).append(a.name)
         for c in self.channels:
-            receivers = self.receivers(c.name)
+            receivers = readers.get(c.name, [])
             if not c.broadcast and len(receivers) > 1:
                 raise ModelError(
                     f"point-to-point channel '{c.name}' is received by {', '.join(receivers)}; "
