@@ -71,6 +71,9 @@ def render_trace(trace: Trace, max_variables: int = 12) -> str:
                 *(format_value(values.get(v)) for v in shown),
             ]
         )
+    keep = [i for i in range(len(header)) if i in (0, 2) or any(row[i] for row in rows)]
+    header = [header[i] for i in keep]
+    rows = [[row[i] for i in keep] for row in rows]
     note = _TRACE_NOTE.get(trace.kind, trace.kind)
     modes = ", ".join(inst for inst, _ in trace.steps[0].mode) if trace.steps else ""
     text = f"{note}; mode column lists {modes}\n" + render_table(header, rows)

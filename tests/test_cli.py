@@ -1,0 +1,104 @@
+"""The CLI run in process: outputs, JSON contracts and exit codes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from hybrid.cli import main
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    """Run ``hybrid argv...`` in process and return (exit code, stdout, stderr)."""
+    with pytest.raises(SystemExit) as stop:
+        main(list(argv))
+    out, err = capsys.readouterr()
+    return int(stop.value.code or 0), out, err
+
+
+def test_compile_box_transport_json(capsys: pytest.CaptureFixture[str]) -> None:
+    """Thesis §4.6: 16 modes, 8 reachable, exactly one sink LL with a path from AA."""
+    code, out, _ = run(capsys, "compile", str(EXAMPLES / "box_transport.ha"), "--format", "json")
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["format_version"] == 1
+    product = doc["product"]
+    assert (product["modes_total"], product["modes_reachable"]) == (16, 8)
+    assert {m["robot1"] + m["robot2"] for m in product["reachable"]} == {"AA", "AW", "WA", "WW", "TT", "TL", "LT", "LL"}
+    assert [s["mode"] for s in product["sinks"]] == [{"robot1": "L", "robot2": "L"}]
+    path = product["sinks"][0]["path"]
+    assert path[0]["mode"] == {"robot1": "A", "robot2": "A"} and path[-1]["mode"] == {"robot1": "L", "robot2": "L"}
+
+
+@pytest.mark.parametrize("k", range(2, 9))
+def test_cooperative_manipulation_counts(capsys: pytest.CaptureFixture[str], k: int) -> None:
+    """M3 with N = k: 4^k product modes, 2^(k+1) reachable, no sink and no stuck component."""
+    code, out, _ = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", f"N={k}", "--format", "json")
+    assert code == 0
+    product = json.loads(out)["product"]
+    assert (product["modes_total"], product["modes_reachable"]) == (4**k, 2 ** (k + 1))
+    assert product["sinks"] == [] and product["terminal_sccs"] == []
+
+
+def test_compile_text_names_the_sink_and_says_guards_are_ignored(capsys: pytest.CaptureFixture[str]) -> None:
+    """The text report lists the sink LL and warns that the mode graph ignores guards."""
+    code, out, _ = run(capsys, "compile", str(EXAMPLES / "box_transport.ha"))
+    assert code == 0
+    assert "guards ignored" in out and "sink L L (robot1=L, robot2=L)" in out
+
+
+def test_compile_full_builds_every_mode(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """``--full`` keeps the reachable counts; ``--dot`` writes one digraph per automaton plus the product."""
+    dot = tmp_path / "box.dot"
+    code, out, _ = run(capsys, "compile", str(EXAMPLES / "box_transport.ha"), "--full", "--format", "json", "--dot", str(dot))
+    assert code == 0
+    assert json.loads(out)["product"]["full"] is True
+    text = dot.read_text()
+    assert text.count("digraph") == 3 and "fillcolor" in text
+
+
+def test_model_error_is_a_diagnostic_with_exit_3(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """A bad model gives file:line:col, the source line and a caret on stderr, exit 3, no traceback."""
+    bad = tmp_path / "bad.ha"
+    bad.write_text("automaton A {\n  initial mode p {}\n  edge p -> -> q\n}\n")
+    code, out, err = run(capsys, "compile", str(bad))
+    assert code == 3 and out == ""
+    assert f"{bad}:3:" in err and "^" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["compile", "missing.ha"],
+        ["compile", str(EXAMPLES / "thermostat.ha"), "--param", "nope=1"],
+        ["compile", str(EXAMPLES / "thermostat.ha"), "--param", "novalue"],
+        ["compile", str(EXAMPLES / "thermostat.ha"), "--format", "xml"],
+        ["check", str(EXAMPLES / "thermostat.ha"), "--property", "no_such_property"],
+        ["frobnicate"],
+    ],
+    ids=["missing-file", "unknown-param", "malformed-param", "bad-format", "unknown-property", "unknown-command"],
+)
+def test_bad_usage_exits_2(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
+    """Usage mistakes exit 2 with a message on stderr and nothing on stdout."""
+    code, out, err = run(capsys, *argv)
+    assert code == 2 and out == "" and err.strip() and "Traceback" not in err
+
+
+def test_help_exits_0(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--help`` prints the commands and exits 0."""
+    code, out, _ = run(capsys, "--help")
+    assert code == 0 and "compile" in out and "check" in out and "simulate" in out
+
+
+def test_check_box_transport_reports_the_ll_sink(capsys: pytest.CaptureFixture[str]) -> None:
+    """``hybrid check`` on the box transport exits 10 and names LL; the expectation is shown, not applied."""
+    code, out, _ = run(capsys, "check", str(EXAMPLES / "box_transport.ha"), "--format", "json", "--property", "sinks")
+    assert code == 10
+    (result,) = json.loads(out)["results"]
+    assert result["status"] == "violated" and result["method"] == "mode-graph" and result["expect"] == "violated"
+    assert result["trace"]["kind"] == "mode-path"
+    assert result["trace"]["steps"][-1]["mode"] == {"robot1": "L", "robot2": "L"}
