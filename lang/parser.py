@@ -21,7 +21,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from hybrid.errors import DslSyntaxError, HybridError
 from hybrid.source import Span
 from lang import syntax as s
-from lang.transform import KEYWORDS, ToSyntax
+from lang.transform import ToSyntax
 
 __all__ = ["MAX_NESTING", "grammar", "parse_syntax"]
 
@@ -252,14 +252,22 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
 }
 
 #: Our names for the terminals lark calls ``__ANON_n``.
-_GENERATED = {"__LE": "<=", "__EQ": "==", "__NE": "!=", "__GE": ">=", "__ASSIGN": ":=", "__ARROW": "->", "__DOTS": ".."}
+_GENERATED = {
+    "__LE": "<=",
+    "__EQ": "==",
+    "__NE": "!=",
+    "__GE": ">=",
+    "__ASSIGN": ":=",
+    "__ARROW": "->",
+    "__DOTS": "..",
+}
 
 _EXPRESSION_START = frozenset({"NAME", "NUMBER", "LPAR", "MINUS", "NOT", "TRUE", "FALSE", "IF"})
 _OPERATORS = frozenset({"PLUS", "STAR", "SLASH", "CIRCUMFLEX"})
 _ALL_OPERATORS = _OPERATORS | {"MINUS", "LESSTHAN", "MORETHAN", "AND", "OR", "__LE", "__EQ", "__NE", "__GE"}
 _NAME_SUFFIXES = frozenset({"QUOTE", "DOT", "LPAR", "LSQB"})
-_TOP = frozenset({"CONST", "CHANNEL", "TEMPLATE", "AUTOMATON", "SYSTEM", "CHECK"})
-_BODY = frozenset({"VAR", "FLOW", "MODE", "EDGE"})
+_TOP_STARTERS = frozenset({"CONST", "CHANNEL", "TEMPLATE", "AUTOMATON", "SYSTEM", "CHECK"})
+_BODY_STARTERS = frozenset({"VAR", "FLOW", "MODE", "EDGE"})
 
 _NAME_NOUNS = {
     "edge": "a mode name",
@@ -333,11 +341,11 @@ def _describe_expected(expected: set[str], previous: str | None) -> str:
         if _OPERATORS <= names:
             names -= _ALL_OPERATORS | _NAME_SUFFIXES
             parts.append("an operator")
-        if _TOP <= names:
-            names -= _TOP | {"BROADCAST", "$END"}
+        if _TOP_STARTERS <= names:
+            names -= _TOP_STARTERS | {"BROADCAST", "$END"}
             parts.append("another declaration (const, channel, template, automaton, system, check)")
-        if _BODY <= names:
-            names -= _BODY | {"INITIAL", "URGENT"}
+        if _BODY_STARTERS <= names:
+            names -= _BODY_STARTERS | {"INITIAL", "URGENT"}
             parts.append("another declaration (var, flow, mode, edge)")
     rendered = []
     for name in sorted(names, key=_terminal_repr):
@@ -417,7 +425,7 @@ def _syntax_error(
     """Turn a lark error into a sentence with a Span and a hint."""
     hint: str | None = None
     if isinstance(error, UnexpectedCharacters):
-        pos = error.pos_in_stream
+        pos = error.pos_in_stream or 0
         char = text[pos] if 0 <= pos < len(text) else ""
         shown = char if char.isprintable() and char not in " " else repr(char)
         message = f"unexpected character '{shown}'" if char.isprintable() else f"unexpected character {shown}"
@@ -443,9 +451,7 @@ def _syntax_error(
     expected = set(accepts)
     previous = _previous_token(text, pos)
     message = f"unexpected {shown}; expected {_describe_expected(expected, previous)}"
-    keywords = sorted(
-        r.strip('"') for r in map(_terminal_repr, expected) if re.fullmatch(r'"[a-z-]+"', r)
-    )
+    keywords = sorted(r.strip('"') for r in map(_terminal_repr, expected) if re.fullmatch(r'"[a-z-]+"', r))
     if token.type == "NAME" and "NAME" not in expected and keywords:
         message = f"unknown keyword '{token}'; expected {_describe_expected(expected, previous)}"
         close = difflib.get_close_matches(str(token), keywords, n=1)

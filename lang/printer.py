@@ -90,8 +90,10 @@ def _channels(channels: tuple[Channel, ...]) -> list[str]:
             size = 1
             while i + size < len(channels):
                 other = channels[i + size]
-                if other.name != f"{base}[{size}]" or _channel_tail(other) != _channel_tail(channel) or (
-                    other.broadcast != channel.broadcast
+                if (
+                    other.name != f"{base}[{size}]"
+                    or _channel_tail(other) != _channel_tail(channel)
+                    or (other.broadcast != channel.broadcast)
                 ):
                     break
                 size += 1

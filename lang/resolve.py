@@ -24,10 +24,9 @@ from __future__ import annotations
 import difflib
 import re
 from collections import ChainMap
-from collections.abc import Iterable, Mapping, MutableMapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Union
 
 from hybrid.errors import DslNameError, DslSyntaxError, DslTypeError, ModelError, ParameterError
 from hybrid.expr import (
@@ -45,6 +44,8 @@ from hybrid.expr import (
     Unary,
     Var,
     conjoin,
+    format_number,
+    iter_nodes,
 )
 from hybrid.model import (
     TIME,
@@ -71,8 +72,8 @@ from lang.transform import number_error
 
 __all__ = ["ParamValue", "parse_literal", "resolve"]
 
-ParamValue = Union[str, Fraction, bool, int]
-Value = Union[Fraction, bool]
+ParamValue = str | Fraction | bool | int
+Value = Fraction | bool
 
 #: The largest number of bits an exactly folded power may have.
 MAX_POWER_BITS = 20000
@@ -105,7 +106,7 @@ class _RefBinding:
     what: str
 
 
-_Binding = Union[_VarBinding, _ValueBinding, _RefBinding]
+_Binding = _VarBinding | _ValueBinding | _RefBinding
 
 
 @dataclass(slots=True)
@@ -186,6 +187,7 @@ class _Resolver:
         self.filename = module.filename
         self.lines = module.text.split("\n")
         self.constants: dict[str, Value] = {}
+        self.constant_names: dict[str, _Binding] = {}  # the same, as bindings for scopes
         self.constant_spans: dict[str, Span] = {}
         self.channels: dict[str, Channel] = {}
         self.channel_arrays: dict[str, int | None] = {}  # base name -> size (None: scalar)
@@ -194,6 +196,7 @@ class _Resolver:
         self.label_names: set[str] = set()
         self.automata: list[Automaton] = []
         self.instance_spans: dict[str, Span] = {}
+        self.shaped: set[int] = set()  # templates whose shape is checked
 
     # ---- helpers ---------------------------------------------------------------
 
@@ -232,8 +235,12 @@ class _Resolver:
                 if item.name in self.templates:
                     first = self.templates[item.name]
                     msg = f"template '{item.name}' is declared twice"
-                    raise DslNameError(msg, item.name_span, hint=f"the first is at {self.line_of(first.name_span)}")
+                    raise DslNameError(
+                        msg, item.name_span, hint=f"the first is at {self.line_of(first.name_span)}"
+                    )
                 self.templates[item.name] = item
+        for template in self.templates.values():
+            self.check_shape(template, f"template '{template.name}'")
         for item in items:
             if isinstance(item, s.Automaton):
                 self.add_automaton(item)
@@ -264,7 +271,13 @@ class _Resolver:
 
     def collect_labels(self, items: tuple[s.Item, ...]) -> None:
         for item in items:
-            bodies = [item] if isinstance(item, s.Template) else [item.body] if isinstance(item, s.Automaton) else []
+            bodies = (
+                [item]
+                if isinstance(item, s.Template)
+                else [item.body]
+                if isinstance(item, s.Automaton)
+                else []
+            )
             for body in bodies:
                 for edge in body.edges:
                     if edge.label is not None:
@@ -286,12 +299,13 @@ class _Resolver:
                 msg = f"constant '{const.name}' is declared twice"
                 hint = f"the first is at {self.line_of(self.constant_spans[const.name])}"
                 raise DslNameError(msg, const.name_span, hint=hint)
-            scope = _Scope(self.constants, "constant", context=f"the value of constant '{const.name}'")
+            scope = _Scope(self.constant_names, "constant", context=f"the value of constant '{const.name}'")
             expr, _ = self.expr(const.value, scope)
             value = self.constant_value(expr, const.value, f"constant '{const.name}'")
             if const.name in params:
                 value = self.override(const.name, params[const.name], value)
             self.constants[const.name] = value
+            self.constant_names[const.name] = _ValueBinding(value, "constant")
             self.constant_spans[const.name] = const.name_span
 
     def override(self, name: str, raw: ParamValue, declared: Value) -> Value:
@@ -343,17 +357,23 @@ class _Resolver:
     def declare_channel(self, decl: s.Channel) -> None:
         if decl.name in self.channel_arrays:
             msg = f"channel '{decl.name}' is declared twice"
-            raise DslNameError(msg, decl.name_span, hint=f"the first is at {self.line_of(self.channel_spans[decl.name])}")
+            raise DslNameError(
+                msg, decl.name_span, hint=f"the first is at {self.line_of(self.channel_spans[decl.name])}"
+            )
         if decl.name in self.constants:
             msg = f"channel '{decl.name}' has the name of a constant"
-            raise DslNameError(msg, decl.name_span, hint=f"the constant is at {self.line_of(self.constant_spans[decl.name])}")
-        scope = _Scope(self.constants, "constant", context=f"channel '{decl.name}'")
+            raise DslNameError(
+                msg, decl.name_span, hint=f"the constant is at {self.line_of(self.constant_spans[decl.name])}"
+            )
+        scope = _Scope(self.constant_names, "constant", context=f"channel '{decl.name}'")
         size = None
         if decl.size is not None:
             size = self.constant_int(decl.size, scope, f"the size of channel array '{decl.name}'", at_least=1)
         capacity = 1
         if decl.capacity is not None:
-            capacity = self.constant_int(decl.capacity, scope, f"the capacity of channel '{decl.name}'", at_least=1)
+            capacity = self.constant_int(
+                decl.capacity, scope, f"the capacity of channel '{decl.name}'", at_least=1
+            )
         max_delay = None
         if decl.max_delay is not None:
             expr, _ = self.expr(decl.max_delay, scope)
@@ -367,7 +387,9 @@ class _Resolver:
         names = [decl.name] if size is None else [f"{decl.name}[{i}]" for i in range(size)]
         for name in names:
             try:
-                self.channels[name] = Channel(name, kind, decl.broadcast, capacity, delivery, max_delay, decl.span)
+                self.channels[name] = Channel(
+                    name, kind, decl.broadcast, capacity, delivery, max_delay, decl.span
+                )
             except ModelError as error:
                 raise DslTypeError(error.message, decl.span) from None
         self.channel_arrays[decl.name] = size
@@ -378,7 +400,7 @@ class _Resolver:
     def add_automaton(self, decl: s.Automaton) -> None:
         name = decl.name
         if decl.index is not None:
-            scope = _Scope(self.constants, "constant", context=f"the index of automaton '{decl.name}'")
+            scope = _Scope(self.constant_names, "constant", context=f"the index of automaton '{decl.name}'")
             name = f"{decl.name}[{self.constant_int(decl.index, scope, 'the index of an automaton')}]"
         if decl.name in self.templates:
             msg = f"'{decl.name}' is both a template and an automaton"
@@ -401,8 +423,12 @@ class _Resolver:
     def add(self, automaton: Automaton) -> None:
         if automaton.name in self.instance_spans:
             msg = f"two instances are named '{automaton.name}'"
-            raise DslNameError(msg, automaton.span, hint=f"the first is at {self.line_of(self.instance_spans[automaton.name])}")
-        self.instance_spans[automaton.name] = automaton.span  # type: ignore[assignment]
+            raise DslNameError(
+                msg,
+                automaton.span,
+                hint=f"the first is at {self.line_of(self.instance_spans[automaton.name])}",
+            )
+        self.instance_spans[automaton.name] = automaton.span or Span(self.filename, 1, 1)
         self.automata.append(automaton)
 
     def add_instances(self, decl: s.Instance) -> None:
@@ -411,7 +437,10 @@ class _Resolver:
             automata = {i.name for i in self.module.items if isinstance(i, s.Automaton)}
             msg = f"unknown template '{decl.template}'"
             if decl.template in automata:
-                hint = f"'{decl.template}' is an automaton, which is already its own instance; declare it as a `template`"
+                hint = (
+                    f"'{decl.template}' is an automaton, which is already its own instance; "
+                    "declare it as a `template`"
+                )
             else:
                 hint = self.suggest(decl.template, self.templates) or (
                     "declare it with `template " + decl.template + "(...) { ... }`"
@@ -422,33 +451,39 @@ class _Resolver:
             names = ", ".join(f"{p.name}: {p.type}" for p in template.params)
             msg = (
                 f"template '{template.name}' takes {wanted} argument{'s' if wanted != 1 else ''}"
-                f"{f' ({names})' if names else ''}, but {len(decl.args)} {'is' if len(decl.args) == 1 else 'are'} given"
+                f"{f' ({names})' if names else ''}, but {len(decl.args)} "
+                f"{'is' if len(decl.args) == 1 else 'are'} given"
             )
-            raise DslTypeError(msg, decl.span, hint=f"the template is declared at {self.line_of(template.name_span)}")
+            raise DslTypeError(
+                msg, decl.span, hint=f"the template is declared at {self.line_of(template.name_span)}"
+            )
         if decl.index_var is None:
-            scope = _Scope(self.constants, "constant", context=f"the arguments of '{decl.name}'")
+            scope = _Scope(self.constant_names, "constant", context=f"the arguments of '{decl.name}'")
             bindings, arguments = self.bind(template, decl, scope)
             self.add(self.instantiate(template, decl.name, bindings, template.name, arguments, decl.span))
             return
         assert decl.low is not None and decl.high is not None
-        scope = _Scope(self.constants, "constant", context=f"the range of '{decl.name}'")
+        scope = _Scope(self.constant_names, "constant", context=f"the range of '{decl.name}'")
         low = self.constant_int(decl.low, scope, f"the first index of '{decl.name}'")
         high = self.constant_int(decl.high, scope, f"the last index of '{decl.name}'")
         for i in range(low, high + 1):
-            names: MutableMapping[str, _Binding] = ChainMap(
-                {decl.index_var: _ValueBinding(Fraction(i), "instance index")},
-                self.constants,  # type: ignore[arg-type]
+            index: dict[str, _Binding] = {decl.index_var: _ValueBinding(Fraction(i), "instance index")}
+            scope = _Scope(
+                ChainMap(index, self.constant_names),
+                "constant",
+                context=f"the arguments of '{decl.name}[{i}]'",
             )
-            scope = _Scope(names, "constant", context=f"the arguments of '{decl.name}[{i}]'")
             bindings, arguments = self.bind(template, decl, scope)
-            self.add(self.instantiate(template, f"{decl.name}[{i}]", bindings, template.name, arguments, decl.span))
+            self.add(
+                self.instantiate(template, f"{decl.name}[{i}]", bindings, template.name, arguments, decl.span)
+            )
 
     def bind(
         self, template: s.Template, decl: s.Instance, scope: _Scope
     ) -> tuple[dict[str, _Binding], tuple[Fraction | bool | str, ...]]:
         bindings: dict[str, _Binding] = {}
         arguments: list[Fraction | bool | str] = []
-        for param, arg in zip(template.params, decl.args):
+        for param, arg in zip(template.params, decl.args, strict=True):
             what = f"argument '{param.name}' of '{template.name}'"
             if param.type in ("chan", "label"):
                 target = self.ref_argument(param, arg, scope, what)
@@ -466,8 +501,13 @@ class _Resolver:
                 or (param.type == "real" and type_ in ("int", "real"))
             )
             if not ok:
-                msg = f"{what} must be {_DESCRIBE[param.type]}, but {self.quoted(arg.span)} is {_DESCRIBE[type_]}"
-                raise DslTypeError(msg, arg.span, hint=f"'{param.name}' is declared `{param.name}: {param.type}`")
+                msg = (
+                    f"{what} must be {_DESCRIBE[param.type]}, but {self.quoted(arg.span)} "
+                    f"is {_DESCRIBE[type_]}"
+                )
+                raise DslTypeError(
+                    msg, arg.span, hint=f"'{param.name}' is declared `{param.name}: {param.type}`"
+                )
             bindings[param.name] = _ValueBinding(value, f"{param.type} parameter")
             arguments.append(value)
         return bindings, tuple(arguments)
@@ -487,13 +527,9 @@ class _Resolver:
 
     # ---- channel and label references ------------------------------------------
 
-    def lookup(self, name: str, scope: _Scope) -> _Binding | None:
-        binding = scope.names.get(name)
-        if binding is None:
-            return None
-        if isinstance(binding, (bool, Fraction)):  # a constant, stored bare
-            return _ValueBinding(binding, "constant")
-        return binding
+    @staticmethod
+    def lookup(name: str, scope: _Scope) -> _Binding | None:
+        return scope.names.get(name)
 
     def index_value(self, ref: s.Ref, scope: _Scope, what: str) -> int:
         assert ref.index is not None
@@ -502,7 +538,9 @@ class _Resolver:
 
     @staticmethod
     def locals_of(scope: _Scope) -> frozenset[str]:
-        return frozenset(n for n, b in scope.names.items() if isinstance(b, _VarBinding)) | scope.variables_here
+        return (
+            frozenset(n for n, b in scope.names.items() if isinstance(b, _VarBinding)) | scope.variables_here
+        )
 
     def channel_ref(self, ref: s.Ref, scope: _Scope) -> str:
         binding = self.lookup(ref.name, scope)
@@ -516,14 +554,19 @@ class _Resolver:
             hint = "a label makes edges move together (`sync l`); a channel carries messages (`send c(v)`)"
             raise DslNameError(msg, ref.span, hint=hint)
         if binding is not None and ref.name not in self.channel_arrays:
-            msg = f"'{ref.name}' is {'a ' + binding.what if isinstance(binding, _ValueBinding) else 'a variable'}, not a channel"
-            raise DslNameError(msg, ref.span, hint="declare channels at the top of the file: `channel NAME: TYPE`")
+            kind = binding.what if isinstance(binding, _ValueBinding) else "variable"
+            msg = f"'{ref.name}' is a {kind}, not a channel"
+            raise DslNameError(
+                msg, ref.span, hint="declare channels at the top of the file: `channel NAME: TYPE`"
+            )
         if ref.name in self.channel_arrays:
             size = self.channel_arrays[ref.name]
             if size is None:
                 if ref.index is not None:
                     msg = f"channel '{ref.name}' is not an array; it cannot be indexed"
-                    raise DslTypeError(msg, ref.span, hint=f"write `{ref.name}`, or declare `channel {ref.name}[N]`")
+                    raise DslTypeError(
+                        msg, ref.span, hint=f"write `{ref.name}`, or declare `channel {ref.name}[N]`"
+                    )
                 return ref.name
             if ref.index is None:
                 msg = f"channel '{ref.name}' is an array of {size}; pick one channel, as in {ref.name}[0]"
@@ -531,14 +574,22 @@ class _Resolver:
             index = self.index_value(ref, scope, f"the index of channel '{ref.name}'")
             if not 0 <= index < size:
                 msg = f"index {index} is out of range for channel array '{ref.name}' (0..{size - 1})"
-                raise DslTypeError(msg, ref.index.span, hint=f"'{ref.name}' is declared with size {size} at {self.line_of(self.channel_spans[ref.name])}")
+                raise DslTypeError(
+                    msg,
+                    ref.index.span,
+                    hint=f"'{ref.name}' is declared with size {size} at "
+                    f"{self.line_of(self.channel_spans[ref.name])}",
+                )
             return f"{ref.name}[{index}]"
         if ref.name in self.label_names:
             msg = f"'{ref.name}' is a label, not a channel"
             hint = f"declare `channel {ref.name}` to send messages on it, or use another name for the label"
             raise DslNameError(msg, ref.span, hint=hint)
         msg = f"unknown channel '{ref.name}'"
-        hint = self.suggest(ref.name, self.channel_arrays) or f"declare it at the top of the file: `channel {ref.name}: bool`"
+        hint = (
+            self.suggest(ref.name, self.channel_arrays)
+            or f"declare it at the top of the file: `channel {ref.name}: bool`"
+        )
         raise DslNameError(msg, ref.span, hint=hint)
 
     def label_ref(self, ref: s.Ref, scope: _Scope) -> str:
@@ -575,56 +626,22 @@ class _Resolver:
         span: Span,
     ) -> Automaton:
         where = f"template '{body.name}'" if params or body.params else f"automaton '{instance}'"
-        for p_index, param in enumerate(body.params):
-            if any(q.name == param.name for q in body.params[:p_index]):
-                msg = f"template '{body.name}' has two parameters named '{param.name}'"
-                raise DslNameError(msg, param.span)
-        const_names: Mapping[str, _Binding] = ChainMap(params, self.constants)  # type: ignore[arg-type]
+        self.check_shape(body, where)
+        const_names: Mapping[str, _Binding] = ChainMap(params, self.constant_names)
         local_names = {v.name for v in body.variables}
         const_scope = _Scope(const_names, "constant", variables_here=frozenset(local_names))
 
         # variables
         variables: list[Variable] = []
         bindings: dict[str, _Binding] = {}
-        var_spans: dict[str, Span] = {}
         for decl in body.variables:
-            if decl.name in bindings:
-                msg = f"variable '{decl.name}' is declared twice in {where}"
-                raise DslNameError(msg, decl.name_span, hint=f"the first is at {self.line_of(var_spans[decl.name])}")
-            if decl.name in params:
-                msg = f"variable '{decl.name}' has the name of a parameter of template '{body.name}'"
-                raise DslNameError(msg, decl.name_span, hint="rename the variable or the parameter")
-            if decl.name == TIME:
-                msg = f"'{TIME}' is global time and cannot be declared"
-                raise DslNameError(msg, decl.name_span, hint="read `time` anywhere; declare a `clock` to measure a delay")
             variable = self.variable(decl, f"{instance}.{decl.name}", const_scope)
             variables.append(variable)
             bindings[decl.name] = _VarBinding(variable.name, variable.kind)
-            var_spans[decl.name] = decl.name_span
-        names: Mapping[str, _Binding] = ChainMap(bindings, params, self.constants)  # type: ignore[arg-type]
+        names: Mapping[str, _Binding] = ChainMap(bindings, params, self.constant_names)
         var_kinds = {decl.name: variables[i].kind for i, decl in enumerate(body.variables)}
 
-        # modes
-        mode_spans: dict[str, Span] = {}
-        for mode in body.modes:
-            if mode.name in mode_spans:
-                msg = f"mode '{mode.name}' is declared twice in {where}"
-                raise DslNameError(msg, mode.name_span, hint=f"the first is at {self.line_of(mode_spans[mode.name])}")
-            if mode.name in var_kinds:
-                msg = f"mode '{mode.name}' has the name of a variable of {where}"
-                raise DslNameError(msg, mode.name_span, hint="give modes and variables different names")
-            mode_spans[mode.name] = mode.name_span
-        if not body.modes:
-            msg = f"{where} has no mode"
-            raise DslNameError(msg, body.name_span, hint="declare one, as in `initial mode Idle {}`")
         initial = [m for m in body.modes if m.initial]
-        if not initial:
-            msg = f"{where} has no initial mode"
-            hint = f"mark the mode to start in as `initial mode {body.modes[0].name} {{ ... }}`"
-            raise DslNameError(msg, body.name_span, hint=hint)
-        if len(initial) > 1:
-            msg = f"{where} has two initial modes, '{initial[0].name}' and '{initial[1].name}'"
-            raise DslNameError(msg, initial[1].name_span, hint="an automaton starts in exactly one mode")
 
         # flows
         body_scope = _Scope(names, "body", instance=instance)
@@ -641,7 +658,9 @@ class _Resolver:
                 if flow.variable in explicit:
                     msg = f"mode '{mode.name}' has two flows for '{flow.variable}'"
                     raise DslNameError(msg, flow.span, hint="write one flow per variable in a mode")
-                explicit[flow.variable] = self.flow(flow, var_kinds, bindings, body_scope, f"the flow of mode '{mode.name}'")
+                explicit[flow.variable] = self.flow(
+                    flow, var_kinds, bindings, body_scope, f"the flow of mode '{mode.name}'"
+                )
             flows = []
             for variable in variables:
                 local = variable.name[len(instance) + 1 :]
@@ -649,13 +668,15 @@ class _Resolver:
                     continue
                 chosen = explicit.get(local) or defaults.get(local)
                 if chosen is None:
-                    rate = Const(1) if variable.kind is VarKind.CLOCK else Const(0)
+                    rate = Const(Fraction(1 if variable.kind is VarKind.CLOCK else 0))
                     chosen = Flow(variable.name, rate, None, mode.span)
                 flows.append(chosen)
             invariant: Expr = TRUE
             parts = []
             for inv in mode.invariants:
-                scope = _Scope(names, "body", instance=instance, context=f"the invariant of mode '{mode.name}'")
+                scope = _Scope(
+                    names, "body", instance=instance, context=f"the invariant of mode '{mode.name}'"
+                )
                 parts.append(self.condition(inv, scope, f"the invariant of mode '{mode.name}'"))
             if len(parts) == 1:
                 invariant = parts[0]
@@ -666,15 +687,12 @@ class _Resolver:
         # edges
         edges: list[Edge] = []
         for edge in body.edges:
-            for end, end_span in ((edge.source, edge.source_span), (edge.target, edge.target_span)):
-                if end not in mode_spans:
-                    msg = f"edge {edge.source} -> {edge.target} goes to or from unknown mode '{end}'"
-                    hint = self.suggest(end, mode_spans) or f"the modes of {where} are: {', '.join(mode_spans)}"
-                    raise DslNameError(msg, end_span, hint=hint)
             what = f"edge {edge.source} -> {edge.target}"
             guard: Expr = TRUE
             if edge.guard is not None:
-                scope = _Scope(names, "body", instance=instance, allow_available=True, context=f"the guard of {what}")
+                scope = _Scope(
+                    names, "body", instance=instance, allow_available=True, context=f"the guard of {what}"
+                )
                 guard = self.condition(edge.guard, scope, f"the guard of {what}")
             actions = tuple(self.action(a, names, instance, what) for a in edge.actions)
             label = None
@@ -695,6 +713,64 @@ class _Resolver:
             )
         except ModelError as error:
             raise DslTypeError(error.message, error.span or span, hint=error.hint) from None
+
+    def check_shape(self, body: s.Template, where: str) -> None:
+        """Check what does not depend on the arguments: names, modes, the initial mode, edge ends."""
+        if id(body) in self.shaped:
+            return
+        for p_index, param in enumerate(body.params):
+            if any(q.name == param.name for q in body.params[:p_index]):
+                msg = f"template '{body.name}' has two parameters named '{param.name}'"
+                raise DslNameError(msg, param.span)
+        params = {p.name for p in body.params}
+        var_spans: dict[str, Span] = {}
+        for decl in body.variables:
+            if decl.name in var_spans:
+                msg = f"variable '{decl.name}' is declared twice in {where}"
+                raise DslNameError(
+                    msg, decl.name_span, hint=f"the first is at {self.line_of(var_spans[decl.name])}"
+                )
+            if decl.name in params:
+                msg = f"variable '{decl.name}' has the name of a parameter of template '{body.name}'"
+                raise DslNameError(msg, decl.name_span, hint="rename the variable or the parameter")
+            if decl.name == TIME:
+                msg = f"'{TIME}' is global time and cannot be declared"
+                raise DslNameError(
+                    msg, decl.name_span, hint="read `time` anywhere; declare a `clock` to measure a delay"
+                )
+            var_spans[decl.name] = decl.name_span
+        mode_spans: dict[str, Span] = {}
+        for mode in body.modes:
+            if mode.name in mode_spans:
+                msg = f"mode '{mode.name}' is declared twice in {where}"
+                raise DslNameError(
+                    msg, mode.name_span, hint=f"the first is at {self.line_of(mode_spans[mode.name])}"
+                )
+            if mode.name in var_spans:
+                msg = f"mode '{mode.name}' has the name of a variable of {where}"
+                raise DslNameError(msg, mode.name_span, hint="give modes and variables different names")
+            mode_spans[mode.name] = mode.name_span
+        if not body.modes:
+            msg = f"{where} has no mode"
+            raise DslNameError(msg, body.name_span, hint="declare one, as in `initial mode Idle {}`")
+        initial = [m for m in body.modes if m.initial]
+        if not initial:
+            msg = f"{where} has no initial mode"
+            hint = f"mark the mode to start in as `initial mode {body.modes[0].name} {{ ... }}`"
+            raise DslNameError(msg, body.name_span, hint=hint)
+        if len(initial) > 1:
+            msg = f"{where} has two initial modes, '{initial[0].name}' and '{initial[1].name}'"
+            raise DslNameError(msg, initial[1].name_span, hint="an automaton starts in exactly one mode")
+
+        for edge in body.edges:
+            for end, end_span in ((edge.source, edge.source_span), (edge.target, edge.target_span)):
+                if end not in mode_spans:
+                    msg = f"edge {edge.source} -> {edge.target} goes to or from unknown mode '{end}'"
+                    hint = (
+                        self.suggest(end, mode_spans) or f"the modes of {where} are: {', '.join(mode_spans)}"
+                    )
+                    raise DslNameError(msg, end_span, hint=hint)
+        self.shaped.add(id(body))
 
     def variable(self, decl: s.Var, qualified: str, scope: _Scope) -> Variable:
         kind = _KINDS[decl.type]
@@ -722,15 +798,22 @@ class _Resolver:
                     msg = f"bool {what} starts true or false, not in a range"
                     raise DslTypeError(msg, decl.initial.span, hint=f"write `var {decl.name}: bool = false`")
                 high = self.initial_value(decl, decl.initial_high, kind, scope)
-                if low > high:  # type: ignore[operator]
-                    msg = f"the initial range [{_format_value(low)}, {_format_value(high)}] of {what} is empty"
+                if low > high:
+                    msg = (
+                        f"the initial range [{_format_value(low)}, {_format_value(high)}] of {what} is empty"
+                    )
                     raise DslTypeError(msg, decl.initial.span, hint="write the smaller end first")
             if kind is VarKind.INT:
                 assert lower is not None and upper is not None
                 for value, expr in ((low, decl.initial), (high, decl.initial_high or decl.initial)):
-                    if not lower <= value <= upper:  # type: ignore[operator]
-                        msg = f"the initial value {_format_value(value)} of {what} is outside its range {lower}..{upper}"
-                        raise DslTypeError(msg, expr.span, hint="pick an initial value in the range, or widen the range")
+                    if not lower <= value <= upper:
+                        msg = (
+                            f"the initial value {_format_value(value)} of {what} "
+                            f"is outside its range {lower}..{upper}"
+                        )
+                        raise DslTypeError(
+                            msg, expr.span, hint="pick an initial value in the range, or widen the range"
+                        )
         elif kind is VarKind.CLOCK:
             low = high = Fraction(0)
         try:
@@ -751,7 +834,12 @@ class _Resolver:
         return expr.value
 
     def flow(
-        self, flow: s.Flow, kinds: Mapping[str, VarKind], bindings: Mapping[str, _Binding], scope: _Scope, what: str
+        self,
+        flow: s.Flow,
+        kinds: Mapping[str, VarKind],
+        bindings: Mapping[str, _Binding],
+        scope: _Scope,
+        what: str,
     ) -> Flow:
         if flow.variable not in kinds:
             if flow.variable in scope.names or flow.variable == TIME:
@@ -774,7 +862,8 @@ class _Resolver:
             rate_max = self.number(flow.rate_max, scope, f"the rate of '{flow.variable}'")
             low, high = _number_value(rate), _number_value(rate_max)
             if low is not None and high is not None and low > high:
-                msg = f"the rate interval [{_format_value(low)}, {_format_value(high)}] of '{flow.variable}' is empty"
+                interval = f"[{_format_value(low)}, {_format_value(high)}]"
+                msg = f"the rate interval {interval} of '{flow.variable}' is empty"
                 raise DslTypeError(msg, flow.span, hint="write the smaller end first")
         return Flow(binding.qualified, rate, rate_max, flow.span)
 
@@ -788,21 +877,29 @@ class _Resolver:
                         raise DslNameError(msg, action.span, hint="declare a `clock` and reset it instead")
                     msg = f"{what} assigns unknown variable '{action.variable}'"
                     locals_ = [n for n, b in names.items() if isinstance(b, _VarBinding)]
-                    hint = self.suggest(action.variable, locals_) or f"declare it: `var {action.variable}: real = 0`"
+                    hint = (
+                        self.suggest(action.variable, locals_)
+                        or f"declare it: `var {action.variable}: real = 0`"
+                    )
                     raise DslNameError(msg, action.span, hint=hint)
                 kind = binding.what if isinstance(binding, _ValueBinding) else f"{binding.kind} parameter"
                 msg = f"{what} assigns '{action.variable}', which is a {kind} and cannot change"
-                raise DslNameError(msg, action.span, hint="only variables declared with `var` can be assigned")
-            scope = _Scope(names, "body", instance=instance, context=f"the value assigned to '{action.variable}'")
+                raise DslNameError(
+                    msg, action.span, hint="only variables declared with `var` can be assigned"
+                )
+            scope = _Scope(
+                names, "body", instance=instance, context=f"the value assigned to '{action.variable}'"
+            )
             value, type_ = self.expr(action.value, scope)
             want = _TYPE_OF_KIND[binding.kind]
             if not _fits(want, type_):
                 msg = (
-                    f"'{action.variable}' is {binding.kind.value}, but the value {self.quoted(action.value.span)} "
+                    f"'{action.variable}' is {binding.kind.value}, "
+                    f"but the value {self.quoted(action.value.span)} "
                     f"assigned to it is {_DESCRIBE[type_]}"
                 )
-                hint = "an int takes integer values only; round with an if-then-else" if want == "int" else None
-                raise DslTypeError(msg, action.value.span, hint=hint)
+                advice = "an int takes integer values only; round with an if-then-else"
+                raise DslTypeError(msg, action.value.span, hint=advice if want == "int" else None)
             return Assign(binding.qualified, value, action.span)
         if isinstance(action, s.Send):
             channel = self.channel_ref(action.channel, _Scope(names, "body"))
@@ -812,10 +909,13 @@ class _Resolver:
             want = _TYPE_OF_KIND[message_type]
             if not _fits(want, type_):
                 msg = (
-                    f"channel '{channel}' carries {message_type.value} messages, but {self.quoted(action.value.span)} "
+                    f"channel '{channel}' carries {message_type.value} messages, "
+                    f"but {self.quoted(action.value.span)} "
                     f"is {_DESCRIBE[type_]}"
                 )
-                raise DslTypeError(msg, action.value.span, hint=f"send {_DESCRIBE[want]}, or declare the channel's type")
+                raise DslTypeError(
+                    msg, action.value.span, hint=f"send {_DESCRIBE[want]}, or declare the channel's type"
+                )
             return Send(channel, value, action.span)
         channel = self.channel_ref(action.channel, _Scope(names, "body"))
         binding = self.lookup(action.variable, _Scope(names, "body"))
@@ -832,7 +932,9 @@ class _Resolver:
                 f"channel '{channel}' carries {message_type.value} messages, but '{action.variable}' "
                 f"is {binding.kind.value}"
             )
-            raise DslTypeError(msg, action.variable_span, hint="receive into a variable of the channel's type")
+            raise DslTypeError(
+                msg, action.variable_span, hint="receive into a variable of the channel's type"
+            )
         return Receive(channel, binding.qualified, action.span)
 
     # ---- expressions -----------------------------------------------------------
@@ -876,9 +978,9 @@ class _Resolver:
                     return Const(not operand.value, span), "bool"
                 return Unary("not", operand, span), "bool"
             self.want(type_, "number", e.operand, "the operand of '-'")
-            value = _number_value(operand)
-            if value is not None:
-                return Const(-value, span), type_
+            number = _number_value(operand)
+            if number is not None:
+                return Const(-number, span), type_
             return Unary("-", operand, span), type_
         if isinstance(e, s.Binary):
             return self.binary(e, scope)
@@ -887,7 +989,8 @@ class _Resolver:
             right, rt = self.expr(e.right, scope)
             if e.op in ("==", "!=") and (lt == "bool") != (rt == "bool"):
                 msg = (
-                    f"'{e.op}' compares a condition with a number: {self.quoted(e.left.span, 'the left side')} "
+                    f"'{e.op}' compares a condition with a number: "
+                    f"{self.quoted(e.left.span, 'the left side')} "
                     f"is {_DESCRIBE[lt]} and {self.quoted(e.right.span, 'the right side')} is {_DESCRIBE[rt]}"
                 )
                 raise DslTypeError(msg, span)
@@ -903,8 +1006,8 @@ class _Resolver:
                 operand, type_ = self.expr(operand_source, scope)
                 self.want(type_, "bool", operand_source, f"an operand of '{e.op}'")
                 operands.append(operand)
-            if all(isinstance(o, Const) for o in operands):
-                values = [o.value for o in operands]  # type: ignore[union-attr]
+            values = [o.value for o in operands if isinstance(o, Const)]
+            if len(values) == len(operands):
                 return Const(all(values) if e.op == "and" else any(values), span), "bool"
             return BoolOp(e.op, tuple(operands), span), "bool"
         if isinstance(e, s.Ite):
@@ -914,7 +1017,8 @@ class _Resolver:
             orelse, ot = self.expr(e.orelse, scope)
             if (tt == "bool") != (ot == "bool"):
                 msg = (
-                    f"the branches of 'if' differ: {self.quoted(e.then.span, 'the then branch')} is {_DESCRIBE[tt]} "
+                    f"the branches of 'if' differ: "
+                    f"{self.quoted(e.then.span, 'the then branch')} is {_DESCRIBE[tt]} "
                     f"and {self.quoted(e.orelse.span, 'the else branch')} is {_DESCRIBE[ot]}"
                 )
                 raise DslTypeError(msg, span)
@@ -956,7 +1060,11 @@ class _Resolver:
             raise DslTypeError(msg, e.span, hint="use numbers, constants and template parameters here")
         if e.name in self.channel_arrays:
             msg = f"'{e.name}' is a channel, not a value"
-            raise DslTypeError(msg, e.span, hint=f"use it in `send {e.name}(v)`, `receive {e.name}(x)` or `available({e.name})`")
+            raise DslTypeError(
+                msg,
+                e.span,
+                hint=f"use it in `send {e.name}(v)`, `receive {e.name}(x)` or `available({e.name})`",
+            )
         candidates = [n for n in scope.names]
         if scope.where == "constant":
             msg = f"unknown constant '{e.name}'"
@@ -983,11 +1091,14 @@ class _Resolver:
 
     def qualified(self, e: s.Qualified, scope: _Scope) -> tuple[Expr, str]:
         if scope.where != "property":
-            msg = f"{self.quoted(e.span, 'a qualified name')} names a member of an instance, which only properties can do"
-            raise DslNameError(msg, e.span, hint=f"inside an automaton, write its own variables bare: '{e.member}'")
+            shown = self.quoted(e.span, "a qualified name")
+            msg = f"{shown} names a member of an instance, which only properties can do"
+            raise DslNameError(
+                msg, e.span, hint=f"inside an automaton, write its own variables bare: '{e.member}'"
+            )
         instance = e.instance
         if e.index is not None:
-            index_scope = _Scope(self.constants, "constant", context="the index of an instance")  # type: ignore[arg-type]
+            index_scope = _Scope(self.constant_names, "constant", context="the index of an instance")
             instance = f"{e.instance}[{self.constant_int(e.index, index_scope, 'the index of an instance')}]"
         automaton = self.instances_by_name.get(instance)
         if automaton is None:
@@ -1004,7 +1115,11 @@ class _Resolver:
             return InMode(instance, e.member, e.span), "bool"
         members = [v.name[len(instance) + 1 :] for v in automaton.variables] + list(automaton.mode_names)
         msg = f"instance '{instance}' has no variable or mode '{e.member}'"
-        raise DslNameError(msg, e.span, hint=self.suggest(e.member, members) or f"its modes are: {', '.join(automaton.mode_names)}")
+        raise DslNameError(
+            msg,
+            e.span,
+            hint=self.suggest(e.member, members) or f"its modes are: {', '.join(automaton.mode_names)}",
+        )
 
     def property_name(self, e: s.Name, scope: _Scope) -> tuple[Expr, str]:
         candidates: list[tuple[str, Expr, str]] = []
@@ -1013,7 +1128,7 @@ class _Resolver:
         if e.name in self.constants:
             value = self.constants[e.name]
             candidates.append((f"constant {e.name}", Const(value, e.span), _type_of_value(value)))
-        for instance, qualified, kind in self.variables_by_local.get(e.name, ()):
+        for _, qualified, kind in self.variables_by_local.get(e.name, ()):
             candidates.append((qualified, Var(qualified, e.span), _TYPE_OF_KIND[kind]))
         for instance in self.modes_by_name.get(e.name, ()):
             candidates.append((f"{instance}.{e.name}", InMode(instance, e.name, e.span), "bool"))
@@ -1040,7 +1155,9 @@ class _Resolver:
         a, b = _number_value(left), _number_value(right)
         span = e.span
         if e.op == "/" and b == 0:
-            raise DslTypeError(f"division by zero in {self.quoted(span)}", e.right.span, hint="the divisor folds to 0")
+            raise DslTypeError(
+                f"division by zero in {self.quoted(span)}", e.right.span, hint="the divisor folds to 0"
+            )
         if e.op == "^":
             if b is not None and b.denominator == 1:
                 type_ = "int" if lt == "int" and b >= 0 else "real"
@@ -1099,22 +1216,28 @@ class _Resolver:
             raise DslNameError(msg, e.span, hint=hint)
         arity = FUNCTIONS[e.func]
         if (arity is not None and len(e.args) != arity) or (arity is None and not e.args):
-            want = f"{arity} argument{'s' if arity != 1 else ''}" if arity is not None else "at least one argument"
+            want = (
+                f"{arity} argument{'s' if arity != 1 else ''}"
+                if arity is not None
+                else "at least one argument"
+            )
             msg = f"{e.func} takes {want}, but {len(e.args)} {'is' if len(e.args) == 1 else 'are'} given"
             raise DslTypeError(msg, e.span)
-        args = []
-        types = []
+        args: list[Expr] = []
+        types: list[str] = []
         for source in e.args:
-            arg, type_ = self.expr(source, scope)
+            resolved, type_ = self.expr(source, scope)
             self.want(type_, "number", source, f"the argument of {e.func}")
-            args.append(arg)
+            args.append(resolved)
             types.append(type_)
         if e.func in ("abs", "min", "max"):
             type_ = "int" if all(t == "int" for t in types) else "real"
-            values = [_number_value(a) for a in args]
-            if all(v is not None for v in values):
-                folded = abs(values[0]) if e.func == "abs" else (min if e.func == "min" else max)(values)  # type: ignore[type-var, arg-type]
-                return Const(folded, e.span), _type_of_value(folded)  # type: ignore[arg-type]
+            values = [v for v in map(_number_value, args) if v is not None]
+            if len(values) == len(args):
+                folded = (
+                    abs(values[0]) if e.func == "abs" else min(values) if e.func == "min" else max(values)
+                )
+                return Const(folded, e.span), _type_of_value(folded)
             return Call(e.func, tuple(args), e.span), type_
         return Call(e.func, tuple(args), e.span), "real"
 
@@ -1136,7 +1259,8 @@ class _Resolver:
             if len(users) > 1 and not self.channels[channel].broadcast:
                 names = ", ".join(u[0] for u in users[:4]) + (", ..." if len(users) > 4 else "")
                 msg = f"point-to-point channel '{channel}' is received by {len(users)} instances: {names}"
-                hint = f"declare it `broadcast channel {channel.split('[')[0]}`, or give each receiver its own channel"
+                base = channel.split("[")[0]
+                hint = f"declare it `broadcast channel {base}`, or give each receiver its own channel"
                 raise DslTypeError(msg, users[1][1], hint=hint)
 
     # ---- properties ------------------------------------------------------------
@@ -1149,7 +1273,9 @@ class _Resolver:
             for automaton in self.automata:
                 for variable in automaton.variables:
                     local = variable.name[len(automaton.name) + 1 :]
-                    self.variables_by_local.setdefault(local, []).append((automaton.name, variable.name, variable.kind))
+                    self.variables_by_local.setdefault(local, []).append(
+                        (automaton.name, variable.name, variable.kind)
+                    )
                 for mode in automaton.mode_names:
                     self.modes_by_name.setdefault(mode, []).append(automaton.name)
         properties: list[Property] = []
@@ -1159,16 +1285,19 @@ class _Resolver:
             name = check.name or f"{check.kind.replace('-', '_')}_{check.span.line}"
             if name in spans:
                 msg = f"two properties are named '{name}'"
-                hint = f"the first is at {self.line_of(spans[name])}; give this one another name: `check other_name: ...`"
+                hint = (
+                    f"the first is at {self.line_of(spans[name])}; "
+                    "give this one another name: `check other_name: ...`"
+                )
                 raise DslNameError(msg, check.span, hint=hint)
             spans[name] = check.span
             predicate = None
             if check.predicate is not None:
-                scope = _Scope(self.constants, "property", context=f"property '{name}'")  # type: ignore[arg-type]
+                scope = _Scope(self.constant_names, "property", context=f"property '{name}'")
                 predicate = self.condition(check.predicate, scope, f"the predicate of property '{name}'")
             within = None
             if check.within is not None:
-                scope = _Scope(self.constants, "constant", context=f"the bound of property '{name}'")  # type: ignore[arg-type]
+                scope = _Scope(self.constant_names, "constant", context=f"the bound of property '{name}'")
                 within = self.constant_int(check.within, scope, f"the bound of property '{name}'", at_least=0)
             expect = Status(check.expect) if check.expect is not None else None
             try:
@@ -1189,26 +1318,21 @@ def _compare(op: str, a: Value, b: Value) -> bool:
     if op == "!=":
         return a != b
     if op == "<":
-        return a < b  # type: ignore[operator]
+        return a < b
     if op == "<=":
-        return a <= b  # type: ignore[operator]
+        return a <= b
     if op == ">":
-        return a > b  # type: ignore[operator]
-    return a >= b  # type: ignore[operator]
+        return a > b
+    return a >= b
 
 
 def _available_nodes(expr: Expr) -> list[Available]:
-    from hybrid.expr import iter_nodes
-
     return [n for n in iter_nodes(expr) if isinstance(n, Available)]
 
 
 def _format_value(value: Value | None) -> str:
-    from hybrid.expr import format_number
-
     if value is None:
         return "any value"
     if isinstance(value, bool):
         return "true" if value else "false"
     return format_number(value)
-

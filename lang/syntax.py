@@ -8,7 +8,6 @@ yet folded. ``lang.resolve`` turns a ``Module`` into a ``hybrid.model.Network``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Union
 
 from hybrid.source import Span
 
@@ -162,7 +161,7 @@ class Call:
     span: Span = _span()
 
 
-Expr = Union[Number, Bool, Name, Prime, Index, Qualified, Unary, Binary, Compare, BoolOp, Ite, Call]
+Expr = Number | Bool | Name | Prime | Index | Qualified | Unary | Binary | Compare | BoolOp | Ite | Call
 
 
 # ---- declarations ----------------------------------------------------------------
@@ -278,7 +277,7 @@ class Receive:
     variable_span: Span = _span()
 
 
-Action = Union[Assign, Send, Receive]
+Action = Assign | Send | Receive
 
 
 @dataclass(frozen=True, slots=True)
@@ -296,7 +295,7 @@ class Edge:
     target_span: Span = _span()
 
 
-BodyItem = Union[Var, Flow, Mode, Edge]
+BodyItem = Var | Flow | Mode | Edge
 
 
 @dataclass(frozen=True, slots=True)
@@ -353,7 +352,7 @@ class Check:
     expect_span: Span | None = field(default=None, compare=False, hash=False, repr=False)
 
 
-Item = Union[Const, Channel, Template, Automaton, Instance, Check]
+Item = Const | Channel | Template | Automaton | Instance | Check
 
 
 @dataclass(frozen=True, slots=True)

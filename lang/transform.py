@@ -170,8 +170,9 @@ class ToSyntax(Transformer[Token, s.Module]):
     def param(self, meta: Meta, name: Token, type_: str) -> s.Param:
         return s.Param(self._name(name), type_, self._span(meta))
 
-    def _body(self, name: str, params: tuple[s.Param, ...], items: tuple[Any, ...], meta: Meta,
-              name_span: Span) -> s.Template:
+    def _body(
+        self, name: str, params: tuple[s.Param, ...], items: tuple[Any, ...], meta: Meta, name_span: Span
+    ) -> s.Template:
         variables: list[s.Var] = []
         flows: list[s.Flow] = []
         modes: list[s.Mode] = []
@@ -186,13 +187,24 @@ class ToSyntax(Transformer[Token, s.Module]):
             else:
                 edges.append(item)
         return s.Template(
-            name, params, tuple(variables), tuple(flows), tuple(modes), tuple(edges), self._span(meta), name_span
+            name,
+            params,
+            tuple(variables),
+            tuple(flows),
+            tuple(modes),
+            tuple(edges),
+            self._span(meta),
+            name_span,
         )
 
-    def template_decl(self, meta: Meta, name: Token, params: tuple[s.Param, ...] | None, *items: Any) -> s.Template:
+    def template_decl(
+        self, meta: Meta, name: Token, params: tuple[s.Param, ...] | None, *items: Any
+    ) -> s.Template:
         return self._body(self._name(name), params or (), items, meta, self._tspan(name))
 
-    def origin(self, meta: Meta, name: Token, args: tuple[s.Expr, ...] | None) -> tuple[str, tuple[s.Expr, ...]]:
+    def origin(
+        self, meta: Meta, name: Token, args: tuple[s.Expr, ...] | None
+    ) -> tuple[str, tuple[s.Expr, ...]]:
         return (self._name(name), args or ())
 
     def automaton_decl(
@@ -266,13 +278,17 @@ class ToSyntax(Transformer[Token, s.Module]):
     def mode_decl(self, meta: Meta, *children: Any) -> s.Mode:
         flags: list[tuple[str, Span]] = []
         rest = list(children)
-        while rest and isinstance(rest[0], tuple) and len(rest[0]) == 2 and rest[0][0] in ("initial", "urgent"):
+        while (
+            rest and isinstance(rest[0], tuple) and len(rest[0]) == 2 and rest[0][0] in ("initial", "urgent")
+        ):
             flags.append(rest.pop(0))
         name = rest.pop(0)
         seen: set[str] = set()
         for flag, span in flags:
             if flag in seen:
-                raise DslSyntaxError(f"mode '{name}' is marked '{flag}' twice", span, hint=f"write '{flag}' once")
+                raise DslSyntaxError(
+                    f"mode '{name}' is marked '{flag}' twice", span, hint=f"write '{flag}' once"
+                )
             seen.add(flag)
         flows: list[s.Flow] = []
         invariants: list[s.Expr] = []
@@ -345,9 +361,17 @@ class ToSyntax(Transformer[Token, s.Module]):
     def args(self, meta: Meta, *args: s.Expr) -> tuple[s.Expr, ...]:
         return args
 
-    def instance(self, meta: Meta, name: Token, template: Token, args: tuple[s.Expr, ...] | None) -> s.Instance:
+    def instance(
+        self, meta: Meta, name: Token, template: Token, args: tuple[s.Expr, ...] | None
+    ) -> s.Instance:
         return s.Instance(
-            self._name(name), None, None, None, self._name(template), args or (), self._span(meta),
+            self._name(name),
+            None,
+            None,
+            None,
+            self._name(template),
+            args or (),
+            self._span(meta),
             self._tspan(template),
         )
 
@@ -362,7 +386,13 @@ class ToSyntax(Transformer[Token, s.Module]):
         args: tuple[s.Expr, ...] | None,
     ) -> s.Instance:
         return s.Instance(
-            self._name(name), self._name(var), low, high, self._name(template), args or (), self._span(meta),
+            self._name(name),
+            self._name(var),
+            low,
+            high,
+            self._name(template),
+            args or (),
+            self._span(meta),
             self._tspan(template),
         )
 
@@ -390,7 +420,9 @@ class ToSyntax(Transformer[Token, s.Module]):
         value = str(status)
         if value not in ("holds", "violated", "unknown"):
             msg = f"unknown verdict '{value}' after expect"
-            raise DslSyntaxError(msg, self._tspan(status), hint="write `expect holds`, `expect violated` or `expect unknown`")
+            raise DslSyntaxError(
+                msg, self._tspan(status), hint="write `expect holds`, `expect violated` or `expect unknown`"
+            )
         return (value, self._tspan(status))
 
     def check_decl(

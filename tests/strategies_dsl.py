@@ -26,8 +26,41 @@ KEYWORDS = (
 ).split()
 PUNCTUATION = "( ) [ ] { } , : := = == != < <= > >= -> + - * / ^ ' . .. // /* */".split()
 NAMES = ("x", "y", "A", "B", "M", "N", "c", "robot", "robot1", "i", "Robot", "k", "_", "x1")
-NUMBERS = ("0", "1", "2", "0.5", "10", "1e3", "1e-2", "2x", "1e", "3.", "007", "1e99999", "123456789012345678901234")
-JUNK = ("$", "@", "#", ";", "&&", "||", "!", '"', "\t", "\r\n", "\x00", "\u2032", "\ufeff", "é", "\\", "`", "~", "%")
+NUMBERS = (
+    "0",
+    "1",
+    "2",
+    "0.5",
+    "10",
+    "1e3",
+    "1e-2",
+    "2x",
+    "1e",
+    "3.",
+    "007",
+    "1e99999",
+    "123456789012345678901234",
+)
+JUNK = (
+    "$",
+    "@",
+    "#",
+    ";",
+    "&&",
+    "||",
+    "!",
+    '"',
+    "\t",
+    "\r\n",
+    "\x00",
+    "\u2032",
+    "\ufeff",
+    "é",
+    "\\",
+    "`",
+    "~",
+    "%",
+)
 TOKENS = tuple(KEYWORDS + PUNCTUATION + list(NAMES) + list(NUMBERS) + list(JUNK) + ["\n", " "])
 
 
@@ -136,7 +169,10 @@ def _bool(draw: st.DrawFn, body: _Body, depth: int = 2, guard: list[str] | None 
         return f"not {draw(sub)}" if draw(st.booleans()) else f"not ({draw(sub)})"
     if choice == 4:
         op = draw(st.sampled_from(["and", "or"]))
-        rest = [f"{op} ({draw(sub)})" if draw(st.booleans()) else f"{op} {draw(sub)}" for _ in range(draw(st.integers(1, 2)))]
+        rest = [
+            f"{op} ({draw(sub)})" if draw(st.booleans()) else f"{op} {draw(sub)}"
+            for _ in range(draw(st.integers(1, 2)))
+        ]
         return " ".join([draw(sub), *rest])
     if choice == 5:
         return f"({draw(sub)}) == {draw(st.sampled_from(['true', 'false']))}"
@@ -214,7 +250,9 @@ def _automaton_body(
                 actions.append(f"{var} := {value}")
             elif kind == "send" and channels.declared:
                 name, type_, _ = draw(st.sampled_from(channels.declared))
-                value = draw(_bool(body, 1)) if type_ == "bool" else draw(_num(body, 1, integer=type_ == "int"))
+                value = (
+                    draw(_bool(body, 1)) if type_ == "bool" else draw(_num(body, 1, integer=type_ == "int"))
+                )
                 actions.append(f"send {name}({value})")
             elif kind == "receive":
                 options = []
@@ -265,10 +303,16 @@ def valid_models(draw: st.DrawFn) -> str:
         else:
             out.append(f"{'broadcast ' if broadcast else ''}channel c{n}: {type_}{tail}")
             channels.declared.append((f"c{n}", type_, broadcast))
-    labels = draw(st.lists(st.sampled_from(["go", "stop", "l[1]", "l[2]", "sync_all"]), max_size=3, unique=True))
+    labels = draw(
+        st.lists(st.sampled_from(["go", "stop", "l[1]", "l[2]", "sync_all"]), max_size=3, unique=True)
+    )
     instances: list[str] = []
     for n in range(draw(st.integers(1, 3))):
-        body = _Body(num_consts=list(consts.num_consts), int_consts=list(consts.int_consts), bool_consts=list(consts.bool_consts))
+        body = _Body(
+            num_consts=list(consts.num_consts),
+            int_consts=list(consts.int_consts),
+            bool_consts=list(consts.bool_consts),
+        )
         if draw(st.booleans()):
             name = f"A{n}"
             instances.append(name)
@@ -283,7 +327,9 @@ def valid_models(draw: st.DrawFn) -> str:
             shared = _Channels([c for c in channels.declared if c[2]], channels.receiver)
             text = draw(_automaton_body(body, shared, names, labels + ["mine"]))
             out.append(f"template T{n}(p: int, q: bool, mine: label) {{\n{text}\n}}")
-            out.append(f"system {{\n  r{n}[i in 1..{count}] = T{n}(i, {draw(st.sampled_from(['true', 'false']))}, go)\n}}")
+            out.append(
+                f"system {{\n  r{n}[i in 1..{count}] = T{n}(i, {draw(st.sampled_from(['true', 'false']))}, go)\n}}"  # noqa: E501
+            )
             instances += names
     for n in range(draw(st.integers(0, 3))):
         kind = draw(st.sampled_from(["deadlock-free", "reachable", "unreachable", "always"]))

@@ -30,7 +30,9 @@ def _diagnostic(path: Path) -> tuple[DslError, str]:
 def test_corpus_is_large() -> None:
     """The corpus has at least 30 bad models, each with its expected text."""
     assert len(CASES) >= 30
-    missing = [p.name for p in CASES if not p.with_suffix(".txt").exists() and not os.environ.get("UPDATE_GOLDEN")]
+    missing = [
+        p.name for p in CASES if not p.with_suffix(".txt").exists() and not os.environ.get("UPDATE_GOLDEN")
+    ]
     assert not missing
 
 
@@ -48,7 +50,12 @@ def test_golden_diagnostic(path: Path) -> None:
 
 @pytest.mark.parametrize(
     ("prefix", "kind"),
-    [("syntax_", DslSyntaxError), ("duplicate_", DslNameError), ("unknown_", DslNameError), ("int_", DslTypeError)],
+    [
+        ("syntax_", DslSyntaxError),
+        ("duplicate_", DslNameError),
+        ("unknown_", DslNameError),
+        ("int_", DslTypeError),
+    ],
 )
 def test_error_classes(prefix: str, kind: type[DslError]) -> None:
     """Syntax mistakes are DslSyntaxError, name mistakes DslNameError, type mistakes DslTypeError."""
