@@ -218,7 +218,9 @@ class _Resolver:
 
     @staticmethod
     def suggest(name: str, candidates: Iterable[str]) -> str | None:
-        close = difflib.get_close_matches(name, sorted(set(candidates)), n=1, cutoff=0.6)
+        pool = sorted(set(candidates))
+        same = [c for c in pool if c.lower() == name.lower() and c != name]
+        close = same or difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
         return f"did you mean '{close[0]}'?" if close else None
 
     # ---- the whole file --------------------------------------------------------
