@@ -19,7 +19,7 @@ import numpy as np
 from hybrid.errors import AnalysisError
 
 if TYPE_CHECKING:
-    from hybrid.simulate import Trajectory
+    from hybrid.trajectory import Trajectory
 
 __all__ = ["panels", "plot_trajectory", "png_bytes"]
 
@@ -96,7 +96,7 @@ def plot_trajectory(
     times = trajectory.times
     end = float(times[-1]) if len(times) else 0.0
     events = [e.time for e in trajectory.events]
-    for ax, (name, series) in zip(axes[:-1], chosen):
+    for ax, (name, series) in zip(axes[:-1], chosen, strict=True):
         for s in series:
             ax.plot(times, trajectory.series(s), label=s, linewidth=1.2 if len(series) <= 10 else 0.7)
         if len(events) <= 200:
@@ -129,16 +129,22 @@ def _timeline(ax: Any, trajectory: Trajectory, end: float, patch: Any) -> None:
     colour = {m: cmap(i % cmap.N) for i, m in enumerate(names)}
     n = len(trajectory.timeline)
     span_total = max(end, 1e-12)
-    for row, (inst, spans) in enumerate(trajectory.timeline):
+    for row, (_, spans) in enumerate(trajectory.timeline):
         y = n - 1 - row
         bars = [(s, e - s) for s, e, _ in spans if e > s]
-        ax.broken_barh(bars, (y - 0.4, 0.8), facecolors=[colour[m] for s, e, m in spans if e > s],
-                       edgecolor="white", linewidth=0.3)
+        ax.broken_barh(
+            bars,
+            (y - 0.4, 0.8),
+            facecolors=[colour[m] for s, e, m in spans if e > s],
+            edgecolor="white",
+            linewidth=0.3,
+        )
         # a visit of no duration (a jump straight through a mode) shows as a tick
         ticks = [(s, m) for s, e, m in spans if e - s < 1e-3 * span_total]
         if ticks:
-            ax.vlines([s for s, _ in ticks], y - 0.45, y + 0.45, colors=[colour[m] for _, m in ticks],
-                      linewidth=2.0)
+            ax.vlines(
+                [s for s, _ in ticks], y - 0.45, y + 0.45, colors=[colour[m] for _, m in ticks], linewidth=2.0
+            )
         if n <= _NAMED_ROWS:
             for s, e, m in spans:
                 if (e - s) / span_total > 0.035:
@@ -146,14 +152,22 @@ def _timeline(ax: Any, trajectory: Trajectory, end: float, patch: Any) -> None:
     step = max(1, int(np.ceil(n / 25)))
     ticks = [n - 1 - r for r in range(0, n, step)]
     ax.set_yticks(ticks)
-    ax.set_yticklabels([trajectory.timeline[n - 1 - t][0] for t in ticks],
-                       fontsize="small" if n <= 12 else "x-small")
+    ax.set_yticklabels(
+        [trajectory.timeline[n - 1 - t][0] for t in ticks], fontsize="small" if n <= 12 else "x-small"
+    )
     ax.set_ylim(-0.6, n - 0.4)
     ax.set_xlim(0.0, end if end > 0 else 1.0)
     ax.set_ylabel("mode")
     handles = [patch(facecolor=colour[m], label=m) for m in names]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False,
-              title="modes", title_fontsize="small")
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.0, 1.0),
+        fontsize="small",
+        frameon=False,
+        title="modes",
+        title_fontsize="small",
+    )
 
 
 def png_bytes(trajectory: Trajectory, variables: Sequence[str] | None = None) -> bytes:

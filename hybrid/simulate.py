@@ -28,14 +28,12 @@ per mode and edge into Python closures (``to_callable``), never ``eval``.
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
 import logging
 import math
 import time as _time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
@@ -68,10 +66,10 @@ from hybrid.model import (
     Edge,
     Network,
     Receive,
-    Send,
     VarKind,
 )
-from hybrid.results import FORMAT_VERSION, Trace, json_value
+from hybrid.results import Trace
+from hybrid.trajectory import FinalState, ReplayResult, SimEvent, Trajectory, _fmt
 
 __all__ = [
     "METHODS",
@@ -543,7 +541,9 @@ class _Predicate:
         for node in self.nodes:
             post = crossed.get(node)
             if post is not None:
-                value = True if (self.role == "guard" and node.op == "==") else _atom_value_after(node.op, post)
+                value = (
+                    True if (self.role == "guard" and node.op == "==") else _atom_value_after(node.op, post)
+                )
                 items.append((node, value))
         if not items:
             return self.fn
@@ -590,7 +590,18 @@ class _Jump:
 
 
 class _Product:
-    __slots__ = ("key", "urgent", "jumps", "invariants", "base", "var_rates", "rect", "eager", "lazy", "urgent_jumps")
+    __slots__ = (
+        "key",
+        "urgent",
+        "jumps",
+        "invariants",
+        "base",
+        "var_rates",
+        "rect",
+        "eager",
+        "lazy",
+        "urgent_jumps",
+    )
 
     def __init__(self) -> None:
         self.key: tuple[int, ...] = ()
@@ -624,7 +635,12 @@ class _State:
     def copy(self) -> _State:
         s = _State()
         s.t, s.y, s.d, s.modes = self.t, list(self.y), list(self.d), list(self.modes)
-        s.queues, s.a, s.rect, s.crossed = dict(self.queues), list(self.a), dict(self.rect), dict(self.crossed)
+        s.queues, s.a, s.rect, s.crossed = (
+            dict(self.queues),
+            list(self.a),
+            dict(self.rect),
+            dict(self.crossed),
+        )
         return s
 
 
@@ -980,13 +996,21 @@ class _Engine:
         out.y, out.d, out.a, out.queues = y2, d2, a2, queues
         return out
 
-    def _flag(self, pair: tuple[str, str], queues: Mapping[tuple[str, str], Any], a: list[bool], t: float) -> None:
+    def _flag(
+        self, pair: tuple[str, str], queues: Mapping[tuple[str, str], Any], a: list[bool], t: float
+    ) -> None:
         k = self.aidx.get(pair)
         if k is not None:
             a[k] = any(m[1] <= t + self.tol for m in queues.get(pair, ()))
 
     def _assign(
-        self, target: tuple[Any, ...], value: Any, y: list[float], d: list[Any], why: list[str] | None, owner: str
+        self,
+        target: tuple[Any, ...],
+        value: Any,
+        y: list[float],
+        d: list[Any],
+        why: list[str] | None,
+        owner: str,
     ) -> bool:
         space, index, kind, lower, upper = target
         if space == "y":
@@ -1054,8 +1078,10 @@ class _Engine:
                 a = self.instances[i]
                 mode = a.modes[prod.key[i]].name
                 now = pred.fn(st.t, st.y, st.d, st.a)
-                return (f"the invariant of {a.name} in {mode} ({pretty(pred.expr)}) "
-                        f"{'is about to become false' if now else 'is false'}")
+                return (
+                    f"the invariant of {a.name} in {mode} ({pretty(pred.expr)}) "
+                    f"{'is about to become false' if now else 'is false'}"
+                )
         return None
 
     def enabled(self, prod: _Product, st: _State) -> list[tuple[_Jump, _Outcome]]:
@@ -1066,7 +1092,9 @@ class _Engine:
                 found.append((jump, out))
         return found
 
-    def first_enabled(self, prod: _Product, st: _State, urgent_only: bool = False) -> tuple[_Jump, _Outcome] | None:
+    def first_enabled(
+        self, prod: _Product, st: _State, urgent_only: bool = False
+    ) -> tuple[_Jump, _Outcome] | None:
         for jump in prod.jumps:
             if urgent_only and not jump.urgent:
                 break
@@ -1215,7 +1243,7 @@ class _Flow:
                 crossed = {atoms[k].node: post for root, k, post in hits if root <= window}
                 sol = sol or solver.dense_output()
                 y_star = np.asarray(sol(t_star), dtype=float)
-                sim.record_step(lambda: sol, t_old, t_star, st, include_end=False)
+                sim.record_step(lambda s=sol: s, t_old, t_star, st, include_end=False)
                 st.t = t_star
                 st.y = y_star.tolist()
                 return crossed
@@ -1228,8 +1256,13 @@ class _Flow:
 
 
 def _root(
-    h: Fn, sol: Callable[[float], np.ndarray], d: Sequence[Any], a: Sequence[bool],
-    lo: float, hi: float, offset: float,
+    h: Fn,
+    sol: Callable[[float], np.ndarray],
+    d: Sequence[Any],
+    a: Sequence[bool],
+    lo: float,
+    hi: float,
+    offset: float,
 ) -> float:
     """Locate ``h(t, y(t)) == offset`` on ``[lo, hi]`` to 4 eps relative (brentq, as solve_ivp)."""
 
@@ -1242,246 +1275,6 @@ def _root(
     if f_hi == 0.0 or (f_lo > 0) == (f_hi > 0):
         return hi  # the dense output disagrees with the step ends by rounding: take the end
     return float(brentq(f, lo, hi, xtol=1e-15, rtol=4 * _EPS, maxiter=200))
-
-
-# --- results ----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, slots=True)
-class SimEvent:
-    """A jump of the simulated run: when, which component edges, label and messages.
-
-    ``edges`` are ``(instance, source, target)``; ``sent`` are ``(channel, sender, value)``
-    and ``received`` ``(channel, receiver, value)``, as in ``hybrid.results.TraceStep``.
-    """
-
-    time: float
-    edges: tuple[tuple[str, str, str], ...]
-    label: str | None = None
-    sent: tuple[tuple[str, str, Any], ...] = ()
-    received: tuple[tuple[str, str, Any], ...] = ()
-
-    @property
-    def instances(self) -> tuple[str, ...]:
-        return tuple(i for i, _, _ in self.edges)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "time": self.time,
-            "instances": list(self.instances),
-            "edges": [{"instance": i, "from": s, "to": t} for i, s, t in self.edges],
-            "label": self.label,
-            "sent": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.sent],
-            "received": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.received],
-        }
-
-    def describe(self) -> str:
-        moves = ", ".join(f"{i}: {s} -> {t}" for i, s, t in self.edges)
-        text = f"t={self.time:.9g}  {moves}"
-        if self.label:
-            text += f"  sync {self.label}"
-        for c, i, v in self.sent:
-            text += f"  {i} sends {c}({json_value(v)})"
-        for c, i, v in self.received:
-            text += f"  {i} receives {c}({json_value(v)})"
-        return text
-
-
-@dataclass(frozen=True, slots=True)
-class FinalState:
-    """Where a run ended: time, mode of each instance, every variable, channel contents."""
-
-    time: float
-    modes: tuple[tuple[str, str], ...]
-    valuation: tuple[tuple[str, Any], ...]
-    channels: tuple[tuple[str, str, tuple[Any, ...]], ...] = ()
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "time": self.time,
-            "modes": dict(self.modes),
-            "valuation": {k: json_value(v) for k, v in self.valuation},
-            "channels": [{"channel": c, "receiver": r, "messages": [json_value(m) for m in q]}
-                         for c, r, q in self.channels],
-        }
-
-
-@dataclass(frozen=True, slots=True)
-class Trajectory:
-    """A simulated run: events, samples, mode timeline per instance, final state, stop reason.
-
-    ``times`` (n,) and ``values`` (n, len(variables)) hold the samples: the ``dt`` grid (or
-    every solver step when ``dt`` is None) plus each event instant twice, before and after
-    the jump. Booleans are 0/1 in ``values``. ``rates`` (n, len(continuous)) is each
-    continuous variable's derivative at the sample, and ``sample_modes`` (n, instances)
-    the index of each instance's mode in ``mode_names``. The arrays are read-only.
-    """
-
-    variables: tuple[str, ...]
-    continuous: tuple[str, ...]
-    kinds: tuple[str, ...]
-    instances: tuple[str, ...]
-    mode_names: tuple[tuple[str, ...], ...]
-    times: np.ndarray = field(compare=False, repr=False)
-    values: np.ndarray = field(compare=False, repr=False)
-    rates: np.ndarray = field(compare=False, repr=False)
-    sample_modes: np.ndarray = field(compare=False, repr=False)
-    events: tuple[SimEvent, ...] = ()
-    timeline: tuple[tuple[str, tuple[tuple[float, float, str], ...]], ...] = ()
-    final: FinalState | None = None
-    stop_reason: str = "until"
-    reason: str | None = None
-    until: float = 0.0
-    seed: int | None = None
-    options: tuple[tuple[str, Any], ...] = ()
-    stats: tuple[tuple[str, Any], ...] = ()
-
-    def series(self, name: str) -> np.ndarray:
-        """Return the samples of variable ``name``, or of its derivative when it ends in ``'``."""
-        if name.endswith("'"):
-            base = name[:-1]
-            if base not in self.continuous:
-                raise AnalysisError(f"'{base}' is not a continuous variable; try one of {', '.join(self.continuous)}")
-            return self.rates[:, self.continuous.index(base)]
-        if name not in self.variables:
-            raise AnalysisError(f"there is no variable '{name}'; try one of {', '.join(self.variables)}")
-        return self.values[:, self.variables.index(name)]
-
-    def modes_at(self, t: float) -> dict[str, str]:
-        """Return the mode of every instance at time ``t`` (after any jump at ``t``)."""
-        result = {}
-        for inst, spans in self.timeline:
-            for start, end, mode in spans:
-                if start <= t <= end:
-                    result[inst] = mode
-        return result
-
-    @property
-    def mode_sequence(self) -> tuple[tuple[str, ...], ...]:
-        """The product modes visited, in order, without repeats."""
-        seq: list[tuple[str, ...]] = []
-        for row in self.sample_modes.tolist():
-            names = tuple(self.mode_names[i][j] for i, j in enumerate(row))
-            if not seq or seq[-1] != names:
-                seq.append(names)
-        return tuple(seq)
-
-    def to_json(self) -> dict[str, Any]:
-        """Return a JSON document (``format_version`` 1) with events, samples, timeline and final state."""
-        columns: dict[str, list[Any]] = {}
-        for k, name in enumerate(self.variables):
-            col = self.values[:, k].tolist()
-            if self.kinds[k] == "bool":
-                columns[name] = [bool(v) for v in col]
-            elif self.kinds[k] == "int":
-                columns[name] = [int(v) for v in col]
-            else:
-                columns[name] = col
-        modes = {
-            inst: [self.mode_names[i][j] for j in self.sample_modes[:, i].tolist()]
-            for i, inst in enumerate(self.instances)
-        }
-        return {
-            "format_version": FORMAT_VERSION,
-            "stop_reason": self.stop_reason,
-            "reason": self.reason,
-            "until": self.until,
-            "seed": self.seed,
-            "options": {k: json_value(v) for k, v in self.options},
-            "stats": {k: json_value(v) for k, v in self.stats},
-            "events": [e.to_json() for e in self.events],
-            "samples": {"time": self.times.tolist(), "values": columns, "modes": modes},
-            "timeline": {
-                inst: [{"start": s, "end": e, "mode": m} for s, e, m in spans] for inst, spans in self.timeline
-            },
-            "final": self.final.to_json() if self.final is not None else None,
-        }
-
-    def to_csv(self) -> str:
-        """Return the samples as CSV: ``time``, every variable, then each instance's mode."""
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow(["time", *self.variables, *(f"{i}.mode" for i in self.instances)])
-        kinds = self.kinds
-        for row, t, modes in zip(self.values.tolist(), self.times.tolist(), self.sample_modes.tolist()):
-            cells: list[Any] = [repr(t)]
-            for k, v in enumerate(row):
-                if kinds[k] == "bool":
-                    cells.append("true" if v else "false")
-                elif kinds[k] == "int":
-                    cells.append(str(int(v)))
-                else:
-                    cells.append(repr(v))
-            cells.extend(self.mode_names[i][j] for i, j in enumerate(modes))
-            writer.writerow(cells)
-        return buffer.getvalue()
-
-    def plot(self, path: str | None = None, variables: Sequence[str] | None = None, **kwargs: Any) -> Any:
-        """Plot chosen variables over time with a mode timeline per instance (see ``hybrid.plot``)."""
-        from hybrid.plot import plot_trajectory
-
-        return plot_trajectory(self, path, variables, **kwargs)
-
-    def _repr_png_(self) -> bytes:
-        from hybrid.plot import png_bytes
-
-        return png_bytes(self)
-
-    def summary(self, max_events: int = 50) -> str:
-        """Return a readable report: how the run ended, its events and the final state."""
-        lines = [f"stopped: {self.stop_reason} at t = {self.final.time if self.final else 0:.9g}"
-                 f" (until {self.until:g}); {len(self.events)} jumps"]
-        if self.reason:
-            lines.append(f"reason: {self.reason}")
-        if self.seed is not None:
-            lines.append(f"seed: {self.seed}")
-        shown = self.events if len(self.events) <= max_events else self.events[: max_events // 2]
-        lines.append("events:")
-        lines.extend(f"  {e.describe()}" for e in shown)
-        if len(shown) < len(self.events):
-            lines.append(f"  ... {len(self.events) - 2 * len(shown)} more ...")
-            lines.extend(f"  {e.describe()}" for e in self.events[-(max_events // 2):])
-        if self.final is not None:
-            lines.append("final modes: " + ", ".join(f"{i}={m}" for i, m in self.final.modes))
-            lines.append("final values: " + ", ".join(f"{k}={_fmt(v)}" for k, v in self.final.valuation))
-            for c, r, q in self.final.channels:
-                lines.append(f"queue {c} -> {r}: {[json_value(m) for m in q]}")
-        return "\n".join(lines)
-
-    def __str__(self) -> str:
-        return self.summary()
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return f"{value:.10g}"
-    return str(value)
-
-
-@dataclass(frozen=True, slots=True)
-class ReplayResult:
-    """Whether a trace is a run of the network: the first failing step and why, and the run."""
-
-    feasible: bool
-    reason: str | None
-    failed_step: int | None
-    trajectory: Trajectory
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "format_version": FORMAT_VERSION,
-            "feasible": self.feasible,
-            "reason": self.reason,
-            "failed_step": self.failed_step,
-            "trajectory": self.trajectory.to_json(),
-        }
-
-    def __str__(self) -> str:
-        if self.feasible:
-            return f"feasible: the trace replays ({len(self.trajectory.events)} jumps)"
-        return f"infeasible: {self.reason}"
 
 
 # --- the run ----------------------------------------------------------------------------
@@ -1508,13 +1301,15 @@ class _Run:
         self.n_cont = n_cont
         self.var_order = [(v.name, v.kind) for v in engine.network.variables]
         self._slots = [
-            ("y", engine.cidx[name]) if kind.continuous else ("d", engine.didx[name]) for name, kind in self.var_order
+            ("y", engine.cidx[name]) if kind.continuous else ("d", engine.didx[name])
+            for name, kind in self.var_order
         ]
         self.times: list[float] = []
         self.rows: list[list[float]] = []
         self.rate_rows: list[list[float]] = []
         self.mode_rows: list[tuple[int, ...]] = []
         self.events: list[SimEvent] = []
+        self.event_rows: list[int] = []
         self.timeline: list[list[list[Any]]] = []
         self._next_grid = 0
 
@@ -1546,7 +1341,12 @@ class _Run:
         return out
 
     def record_step(
-        self, dense: Callable[[], Callable[[float], np.ndarray]], t_old: float, t_new: float, st: _State, *,
+        self,
+        dense: Callable[[], Callable[[float], np.ndarray]],
+        t_old: float,
+        t_new: float,
+        st: _State,
+        *,
         include_end: bool,
         y_end: Sequence[float] | None = None,
     ) -> None:
@@ -1568,11 +1368,17 @@ class _Run:
 
     def mark(self) -> tuple[int, int, int, list[list[list[Any]]]]:
         """Remember what has been recorded, to rewind a failed attempt."""
-        return len(self.times), len(self.events), self._next_grid, [[list(s) for s in sp] for sp in self.timeline]
+        return (
+            len(self.times),
+            len(self.events),
+            self._next_grid,
+            [[list(s) for s in sp] for sp in self.timeline],
+        )
 
     def rewind(self, mark: tuple[int, int, int, list[list[list[Any]]]]) -> None:
         n, e, grid, timeline = mark
         del self.times[n:], self.rows[n:], self.rate_rows[n:], self.mode_rows[n:], self.events[e:]
+        del self.event_rows[e:]
         self._next_grid = grid
         self.timeline = timeline
 
@@ -1584,14 +1390,21 @@ class _Run:
         return ev
 
     def after_jump(self, st: _State, before: Sequence[int]) -> None:
-        for i, (old, new) in enumerate(zip(before, st.modes)):
+        for i, (old, new) in enumerate(zip(before, st.modes, strict=True)):
             if old != new:
                 self.timeline[i][-1][1] = st.t
                 self.timeline[i].append([st.t, st.t, self.engine.instances[i].modes[new].name])
 
     def finish(
-        self, st: _State, *, stop_reason: str, reason: str | None, until: float, seed: int | None,
-        options: Mapping[str, Any], wall: float,
+        self,
+        st: _State,
+        *,
+        stop_reason: str,
+        reason: str | None,
+        until: float,
+        seed: int | None,
+        options: Mapping[str, Any],
+        wall: float,
     ) -> Trajectory:
         eng = self.engine
         if not self.times or self.times[-1] != st.t or self.mode_rows[-1] != tuple(st.modes):
@@ -1599,16 +1412,22 @@ class _Run:
         for spans in self.timeline:
             spans[-1][1] = st.t
         n_vars = len(self.var_order)
-        values = np.array(self.rows, dtype=float).reshape(-1, n_vars)
-        rates = np.array(self.rate_rows, dtype=float).reshape(-1, self.n_cont)
-        modes = np.array(self.mode_rows, dtype=np.int64).reshape(-1, len(eng.instances))
+        count = len(self.times)
+        values = np.array(self.rows, dtype=float).reshape(count, n_vars)
+        rates = np.array(self.rate_rows, dtype=float).reshape(count, self.n_cont)
+        modes = np.array(self.mode_rows, dtype=np.int64).reshape(count, len(eng.instances))
         times = np.array(self.times, dtype=float)
         for arr in (values, rates, modes, times):
             arr.flags.writeable = False
         channels = tuple((c, r, tuple(m[0] for m in q)) for (c, r), q in st.queues.items() if q)
         final = FinalState(st.t, eng.mode_names(st), eng.valuation(st), channels)
-        stats = (("jumps", len(self.events)), ("solver_steps", self.steps), ("samples", len(times)),
-                 ("product_modes", len(eng._products)), ("wall_seconds", wall))
+        stats = (
+            ("jumps", len(self.events)),
+            ("solver_steps", self.steps),
+            ("samples", len(times)),
+            ("product_modes", len(eng._products)),
+            ("wall_seconds", wall),
+        )
         return Trajectory(
             variables=tuple(n for n, _ in self.var_order),
             continuous=eng.layout.continuous,
@@ -1620,9 +1439,10 @@ class _Run:
             rates=rates,
             sample_modes=modes,
             events=tuple(self.events),
+            event_samples=tuple(self.event_rows),
             timeline=tuple(
                 (a.name, tuple((float(s), float(e), m) for s, e, m in spans))
-                for a, spans in zip(eng.instances, self.timeline)
+                for a, spans in zip(eng.instances, self.timeline, strict=True)
             ),
             final=final,
             stop_reason=stop_reason,
@@ -1715,15 +1535,33 @@ def simulate(
     if seed is None:
         seed = int(np.random.SeedSequence().generate_state(1)[0])
     rng = np.random.default_rng(seed)
-    engine = _Engine(network, tolerance=event_tol, rng=rng, rectangular=rectangular, rates=rates,
-                     delivery_delay=delivery_delay)
+    engine = _Engine(
+        network,
+        tolerance=event_tol,
+        rng=rng,
+        rectangular=rectangular,
+        rates=rates,
+        delivery_delay=delivery_delay,
+    )
     step = max_step if max_step is not None else (until / 1000 if until > 0 else math.inf)
     run = _Run(engine, method=method, rtol=rtol, atol=atol, max_step=step, dt=dt)
     window = zeno_window if zeno_window is not None else 100 + 10 * len(network.automata)
-    options = {"policy": policy, "method": method, "rtol": rtol, "atol": atol, "dt": dt, "max_step": step,
-               "choice": choice, "rectangular": rectangular, "initial": initial, "event_tol": event_tol,
-               "delivery_delay": delivery_delay, "max_jumps": max_jumps,
-               "zeno_jumps_per_time": zeno_jumps_per_time, "zeno_window": window}
+    options = {
+        "policy": policy,
+        "method": method,
+        "rtol": rtol,
+        "atol": atol,
+        "dt": dt,
+        "max_step": step,
+        "choice": choice,
+        "rectangular": rectangular,
+        "initial": initial,
+        "event_tol": event_tol,
+        "delivery_delay": delivery_delay,
+        "max_jumps": max_jumps,
+        "zeno_jumps_per_time": zeno_jumps_per_time,
+        "zeno_window": window,
+    }
     st = engine.initial_state(initial, values)
     run.start(st)
     flow = _Flow(run)
@@ -1754,6 +1592,7 @@ def simulate(
                 run.event(st, jump, out)
                 run.after_jump(st, before)
                 run.sample(st.t, st.y, st, None)
+                run.event_rows.append(len(run.times) - 1)
                 recent.append(st.t)
                 if len(run.events) >= max_jumps:
                     stop_reason, reason = "max_jumps", f"{max_jumps} jumps taken"
@@ -1762,8 +1601,10 @@ def simulate(
                     del recent[0]
                 if len(recent) == window and recent[-1] - recent[0] < window / zeno_jumps_per_time:
                     stop_reason = "zeno"
-                    reason = (f"{window} jumps in {recent[-1] - recent[0]:.3g} time units "
-                              f"(more than {zeno_jumps_per_time:g} per unit)")
+                    reason = (
+                        f"{window} jumps in {recent[-1] - recent[0]:.3g} time units "
+                        f"(more than {zeno_jumps_per_time:g} per unit)"
+                    )
                     break
                 continue
             if blocked is not None:
@@ -1775,8 +1616,15 @@ def simulate(
             engine.refresh_available(st)
     except (ZeroDivisionError, ValueError, OverflowError) as exc:
         raise AnalysisError(f"cannot evaluate the model at t = {st.t:.9g}: {exc}") from None
-    return run.finish(st, stop_reason=stop_reason, reason=reason, until=until, seed=seed, options=options,
-                      wall=_time.perf_counter() - wall)
+    return run.finish(
+        st,
+        stop_reason=stop_reason,
+        reason=reason,
+        until=until,
+        seed=seed,
+        options=options,
+        wall=_time.perf_counter() - wall,
+    )
 
 
 def _pick(
@@ -1852,7 +1700,14 @@ def replay(
     total = sum(float(s.dwell) for s in trace.steps[1:] if s.dwell is not None)
     step = max_step if max_step is not None else (total / 1000 if total > 0 else math.inf)
     run = _Run(engine, method=method, rtol=rtol, atol=atol, max_step=step, dt=dt)
-    options = {"method": method, "rtol": rtol, "atol": atol, "tolerance": tolerance, "dt": dt, "max_step": step}
+    options = {
+        "method": method,
+        "rtol": rtol,
+        "atol": atol,
+        "tolerance": tolerance,
+        "dt": dt,
+        "max_step": step,
+    }
     first = trace.steps[0]
     reason = _initial_mismatch(engine, first, tolerance)
     failed: int | None = 0 if reason is not None else None
@@ -1867,8 +1722,13 @@ def replay(
                 reason = f"step {index}: {reason}"
                 break
     trajectory = run.finish(
-        st, stop_reason="until" if failed is None else "infeasible", reason=reason, until=total, seed=None,
-        options=options, wall=_time.perf_counter() - wall,
+        st,
+        stop_reason="until" if failed is None else "infeasible",
+        reason=reason,
+        until=total,
+        seed=None,
+        options=options,
+        wall=_time.perf_counter() - wall,
     )
     return ReplayResult(failed is None, reason, failed, trajectory)
 
@@ -1892,7 +1752,9 @@ def _initial_mismatch(engine: _Engine, first: Any, tolerance: float) -> str | No
         low, high, v = float(var.initial_low), float(var.initial_high), float(value)  # type: ignore[arg-type]
         slack = tolerance * max(1.0, abs(v))
         if not (low - slack <= v <= high + slack):
-            span = _value_text(var.initial_low) if low == high else f"[{_value_text(low)}, {_value_text(high)}]"
+            span = (
+                _value_text(var.initial_low) if low == high else f"[{_value_text(low)}, {_value_text(high)}]"
+            )
             return f"step 0: {name} starts at {_value_text(value)}, outside its initial value {span}"
     return None
 
@@ -1953,19 +1815,26 @@ def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolera
             return f"{engine.describe_block(st, prod)}, but the trace dwells {dwell:.9g}"
         pair = engine.waiting(st)
         if pair is not None:
-            return f"a message waits on immediate channel '{pair[0]}' for {pair[1]}, but the trace dwells {dwell:.9g}"
+            return (
+                f"a message waits on immediate channel '{pair[0]}' for {pair[1]}, "
+                f"but the trace dwells {dwell:.9g}"
+            )
         for (channel, receiver), queue in st.queues.items():
             bound = engine.channels[channel].max_delay
             if bound is None or not queue:
                 continue
             oldest = min(m[2] for m in queue)
             if st.t + dwell > oldest + float(bound) + time_tol:
-                return (f"a message on '{channel}' for {receiver} sent at t = {oldest:.9g} is not received "
-                        f"within its maximum delay {float(bound):g}")
+                return (
+                    f"a message on '{channel}' for {receiver} sent at t = {oldest:.9g} is not received "
+                    f"within its maximum delay {float(bound):g}"
+                )
         urgent = engine.first_enabled(prod, st, urgent_only=True) if prod.urgent_jumps else None
         if urgent is not None:
-            moves = ", ".join(f"{engine.instances[ec.inst].name}: {ec.edge.source} -> {ec.edge.target}"
-                              for ec in urgent[0].parts)
+            moves = ", ".join(
+                f"{engine.instances[ec.inst].name}: {ec.edge.source} -> {ec.edge.target}"
+                for ec in urgent[0].parts
+            )
             return f"the urgent jump {moves} is enabled, but the trace dwells {dwell:.9g}"
     # rates of rectangular flows: from the trace's endpoints, or tried when the jump resets them
     known: dict[int, float] = {}
@@ -1981,8 +1850,10 @@ def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolera
             rate = (float(expected[name]) - st.y[k]) / dwell
             slack = tolerance * max(1.0, abs(rate)) + tolerance / dwell
             if not (lo - slack <= rate <= hi + slack):
-                return (f"no rate in [{lo:.9g}, {hi:.9g}] takes {name} from {st.y[k]:.9g} to "
-                        f"{_value_text(expected[name])} in {dwell:.9g} (it needs {rate:.9g})")
+                return (
+                    f"no rate in [{lo:.9g}, {hi:.9g}] takes {name} from {st.y[k]:.9g} to "
+                    f"{_value_text(expected[name])} in {dwell:.9g} (it needs {rate:.9g})"
+                )
             known[k] = min(max(rate, lo), hi)
         else:
             unknown.append(k)
@@ -2024,7 +1895,9 @@ def _rect_bounds(engine: _Engine, prod: _Product, st: _State) -> list[tuple[int,
     return out
 
 
-def _dwell(engine: _Engine, run: _Run, prod: _Product, sub: _State, dwell: float, time_tol: float) -> str | None:
+def _dwell(
+    engine: _Engine, run: _Run, prod: _Product, sub: _State, dwell: float, time_tol: float
+) -> str | None:
     """Let ``dwell`` time pass from ``sub``, watching invariants and urgent guards."""
     if dwell <= 0.0:
         return None
@@ -2054,8 +1927,13 @@ def _dwell(engine: _Engine, run: _Run, prod: _Product, sub: _State, dwell: float
 
 
 def _jump_from(
-    engine: _Engine, run: _Run, combos: Sequence[_Jump], sub: _State, trace_step: Any,
-    expected: Mapping[str, Any], tolerance: float,
+    engine: _Engine,
+    run: _Run,
+    combos: Sequence[_Jump],
+    sub: _State,
+    trace_step: Any,
+    expected: Mapping[str, Any],
+    tolerance: float,
 ) -> str | None:
     """Take the first of ``combos`` that is enabled and lands where the trace says."""
     first_reason: str | None = None
@@ -2064,7 +1942,8 @@ def _jump_from(
         out = engine.try_jump(jump, sub, why)
         if out is None:
             values = ", ".join(
-                f"{n}={_fmt(v)}" for n, v in engine.valuation(sub)
+                f"{n}={_fmt(v)}"
+                for n, v in engine.valuation(sub)
                 if any(n in free_vars(ec.edge.guard) for ec in jump.parts)
             )
             first_reason = first_reason or f"{why[0]} at t = {sub.t:.9g}" + (f" ({values})" if values else "")
@@ -2081,6 +1960,7 @@ def _jump_from(
         run.event(trial, jump, out)
         run.after_jump(trial, before)
         run.sample(trial.t, trial.y, trial, None)
+        run.event_rows.append(len(run.times) - 1)
         _copy_into(sub, trial)
         return None
     return first_reason
@@ -2103,16 +1983,22 @@ def _landing_mismatch(
             continue
         if not _same_value(ours[name], value, tolerance):
             return f"{name} is {_fmt(ours[name])} after the jump, the trace says {_value_text(value)}"
-    for kind, theirs, mine in (("sent", trace_step.sent, out.sent), ("received", trace_step.received, out.received)):
+    for kind, theirs, mine in (
+        ("sent", trace_step.sent, out.sent),
+        ("received", trace_step.received, out.received),
+    ):
         if not theirs:
             continue
         left = list(mine)
         for channel, inst, value in theirs:
             match = next(
-                (m for m in left if m[0] == channel and m[1] == inst and _same_value(m[2], value, tolerance)), None
+                (m for m in left if m[0] == channel and m[1] == inst and _same_value(m[2], value, tolerance)),
+                None,
             )
             if match is None:
-                match = next((m for m in left if m[0] == channel and _same_value(m[2], value, tolerance)), None)
+                match = next(
+                    (m for m in left if m[0] == channel and _same_value(m[2], value, tolerance)), None
+                )
             if match is None:
                 return f"the trace says {inst} {kind} {channel}({_value_text(value)}), the jump does not"
             left.remove(match)
