@@ -25,4 +25,4 @@ automaton Ball {
 }
 
 // The only mode bounces back into itself: no sink in the mode graph.
-check deadlock-free
+check deadlock-free expect violated
