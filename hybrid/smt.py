@@ -1,0 +1,422 @@
+"""The Z3 backend: expressions to Z3 terms, step variables, and a solver with limits.
+
+This is the only module that imports ``z3`` (as pysmt keeps each backend in one
+module). ``to_z3`` walks a ``hybrid.expr`` tree with one method per node
+(``Z3Converter.walk_var``, ``walk_ite``, ...); literals stay exact and reach Z3 as
+``RealVal("3/5")``. Analyses (``hybrid.bmc``) build their encodings as ``hybrid.expr``
+formulas over *step variables* named ``f"{var}@{k}"`` (pysmt's ``at_time``) and hand
+them to an ``SmtContext``, which declares the variables, converts, solves under a
+time-out and a deterministic resource limit, and reads models back as exact
+``Fraction`` values. "Unknown" is an answer (``SmtAnswer``), never an exception.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import z3
+
+from hybrid.errors import AnalysisError
+from hybrid.expr import (
+    Available,
+    Binary,
+    BoolOp,
+    Call,
+    Compare,
+    Const,
+    Expr,
+    ExprWalker,
+    InMode,
+    Ite,
+    Unary,
+    Var,
+    pretty,
+)
+from hybrid.model import VarKind
+
+__all__ = [
+    "SmtAnswer",
+    "SmtContext",
+    "SmtStatus",
+    "Z3Converter",
+    "at_step",
+    "check_formula",
+    "python_value",
+    "to_z3",
+    "z3_version",
+]
+
+log = logging.getLogger(__name__)
+
+
+def at_step(name: str, step: int | str) -> str:
+    """Name the copy of variable ``name`` at unrolling step ``step`` (``x@3``).
+
+    >>> at_step("robot1.x", 3)
+    'robot1.x@3'
+    """
+    return f"{name}@{step}"
+
+
+def z3_version() -> str:
+    """Return the version of the Z3 library in use."""
+    return str(z3.get_version_string())
+
+
+def _real(value: Fraction) -> z3.ArithRef:
+    return z3.RealVal(f"{value.numerator}/{value.denominator}")
+
+
+def _as_real(term: z3.ExprRef) -> z3.ArithRef:
+    if z3.is_int(term):
+        return z3.ToReal(term)
+    return term
+
+
+class Z3Converter(ExprWalker[Any]):
+    """Convert a ``hybrid.expr`` tree to a Z3 term, one ``walk_*`` method per node.
+
+    ``env`` maps variable names to Z3 terms; ``modes(automaton, mode)`` and
+    ``available(channel, receiver)`` give the terms for ``InMode`` and ``Available``
+    when the caller has them (otherwise those nodes are rejected).
+    """
+
+    def __init__(
+        self,
+        env: Mapping[str, Any],
+        modes: Callable[[str, str], Any] | None = None,
+        available: Callable[[str, str], Any] | None = None,
+    ) -> None:
+        self.env = env
+        self.modes = modes
+        self.available = available
+        self._memo: dict[int, tuple[Expr, Any]] = {}
+
+    def walk(self, expr: Expr) -> Any:
+        # Memoise by identity: encodings share sub-trees heavily. The tuple keeps the
+        # node alive so that its id cannot be reused while the memo exists.
+        hit = self._memo.get(id(expr))
+        if hit is not None and hit[0] is expr:
+            return hit[1]
+        term = super().walk(expr)
+        self._memo[id(expr)] = (expr, term)
+        return term
+
+    def walk_const(self, expr: Const) -> Any:
+        if isinstance(expr.value, bool):
+            return z3.BoolVal(expr.value)
+        return _real(expr.value)
+
+    def walk_var(self, expr: Var) -> Any:
+        try:
+            return self.env[expr.name]
+        except KeyError:
+            msg = f"variable '{expr.name}' is not declared for the solver"
+            raise AnalysisError(msg, expr.span) from None
+
+    def walk_unary(self, expr: Unary) -> Any:
+        operand = self.walk(expr.operand)
+        if expr.op == "not":
+            return z3.Not(operand)
+        return -operand
+
+    def walk_binary(self, expr: Binary) -> Any:
+        left = self.walk(expr.left)
+        right = self.walk(expr.right)
+        if expr.op == "+":
+            return left + right
+        if expr.op == "-":
+            return left - right
+        if expr.op == "*":
+            return left * right
+        if expr.op == "/":
+            # Always real division: Z3's Int / Int is integer division.
+            return _as_real(left) / _as_real(right)
+        exponent = expr.right
+        if isinstance(exponent, Const) and not isinstance(exponent.value, bool) and exponent.value.denominator == 1:
+            n = int(exponent.value)
+            if 0 <= n <= 16:
+                result: Any = z3.RealVal(1)
+                for _ in range(n):
+                    result = result * left
+                return result
+            if -16 <= n < 0:
+                result = z3.RealVal(1)
+                for _ in range(-n):
+                    result = result * left
+                return z3.RealVal(1) / _as_real(result)
+        msg = f"'{pretty(expr)}' needs a small integer exponent for the solver"
+        raise AnalysisError(msg, expr.span, hint="rewrite the power as a product, or use the simulator")
+
+    def walk_compare(self, expr: Compare) -> Any:
+        left = self.walk(expr.left)
+        right = self.walk(expr.right)
+        op = expr.op
+        if op == "==":
+            return left == right
+        if op == "!=":
+            return left != right
+        if op == "<":
+            return left < right
+        if op == "<=":
+            return left <= right
+        if op == ">":
+            return left > right
+        return left >= right
+
+    def walk_boolop(self, expr: BoolOp) -> Any:
+        operands = [self.walk(o) for o in expr.operands]
+        return z3.And(*operands) if expr.op == "and" else z3.Or(*operands)
+
+    def walk_ite(self, expr: Ite) -> Any:
+        cond = self.walk(expr.cond)
+        then = self.walk(expr.then)
+        orelse = self.walk(expr.orelse)
+        if z3.is_arith(then) and z3.is_arith(orelse) and (z3.is_real(then) or z3.is_real(orelse)):
+            then, orelse = _as_real(then), _as_real(orelse)
+        return z3.If(cond, then, orelse)
+
+    def walk_call(self, expr: Call) -> Any:
+        args = [self.walk(a) for a in expr.args]
+        if expr.func == "abs":
+            return z3.If(args[0] >= 0, args[0], -args[0])
+        if expr.func in ("min", "max"):
+            result = args[0]
+            for a in args[1:]:
+                if expr.func == "min":
+                    result = z3.If(a < result, a, result)
+                else:
+                    result = z3.If(a > result, a, result)
+            return result
+        msg = f"'{expr.func}' has no encoding in linear arithmetic ('{pretty(expr)}')"
+        raise AnalysisError(msg, expr.span, hint="use it in flows only, or check the model by simulation")
+
+    def walk_available(self, expr: Available) -> Any:
+        if self.available is None:
+            msg = f"available({expr.channel}) cannot be encoded here"
+            raise AnalysisError(msg, expr.span)
+        return self.available(expr.channel, expr.receiver)
+
+    def walk_inmode(self, expr: InMode) -> Any:
+        if self.modes is None:
+            msg = f"the mode test '{expr.automaton}.{expr.mode}' cannot be encoded here"
+            raise AnalysisError(msg, expr.span)
+        return self.modes(expr.automaton, expr.mode)
+
+
+def to_z3(
+    expr: Expr,
+    env: Mapping[str, Any],
+    *,
+    modes: Callable[[str, str], Any] | None = None,
+    available: Callable[[str, str], Any] | None = None,
+) -> Any:
+    """Convert ``expr`` to a Z3 term, with ``env`` giving the term of each variable.
+
+    Parameters
+    ----------
+    expr : the expression (numbers exact, as ``Fraction``).
+    env : Z3 term for each variable name the expression reads.
+    modes : term for ``InMode(automaton, mode)``, if the expression may test modes.
+    available : term for ``Available(channel, receiver)``, if it may test channels.
+
+    Raises
+    ------
+    AnalysisError
+        A variable is missing from ``env``, or a node has no encoding (``sin``,
+        non-integer powers, an ``InMode`` without ``modes``).
+
+    Examples
+    --------
+    >>> import z3
+    >>> from hybrid.expr import Binary, Const, Var
+    >>> to_z3(Binary("*", Const(Fraction(3, 5)), Var("x")), {"x": z3.Real("x")})
+    3/5*x
+    """
+    return Z3Converter(env, modes, available).walk(expr)
+
+
+class SmtStatus(enum.Enum):
+    """The answer of one solver call."""
+
+    SAT = "sat"
+    UNSAT = "unsat"
+    UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True, slots=True)
+class SmtAnswer:
+    """A solver answer with Z3's ``reason_unknown`` when it has no answer."""
+
+    status: SmtStatus
+    reason: str | None = None
+    seconds: float = 0.0
+
+
+_SORTS: dict[VarKind, Callable[[str], Any]] = {
+    VarKind.REAL: z3.Real,
+    VarKind.CLOCK: z3.Real,
+    VarKind.INT: z3.Int,
+    VarKind.BOOL: z3.Bool,
+}
+
+
+class SmtContext:
+    """A Z3 solver over declared step variables, fed ``hybrid.expr`` formulas.
+
+    Parameters
+    ----------
+    rlimit : Z3's deterministic resource limit for each ``check`` (None: no limit).
+    """
+
+    def __init__(self, *, rlimit: int | None = None) -> None:
+        self._solver = z3.Solver()
+        self._vars: dict[str, Any] = {}
+        self._kinds: dict[str, VarKind] = {}
+        self._rlimit = rlimit
+        self._model: Any = None
+        self._assumptions: dict[str, Any] = {}
+        self.checks = 0
+
+    # -- variables -------------------------------------------------------------------
+
+    def declare(self, name: str, kind: VarKind) -> Var:
+        """Declare variable ``name`` of sort ``kind`` (idempotent) and return it as a ``Var``."""
+        known = self._kinds.get(name)
+        if known is not None:
+            if _SORTS[known] is not _SORTS[kind]:
+                msg = f"solver variable '{name}' declared as {known.value} and {kind.value}"
+                raise AnalysisError(msg)
+            return Var(name)
+        self._vars[name] = _SORTS[kind](name)
+        self._kinds[name] = kind
+        return Var(name)
+
+    def is_declared(self, name: str) -> bool:
+        """Return whether ``name`` is a declared solver variable."""
+        return name in self._vars
+
+    def kind(self, name: str) -> VarKind:
+        """Return the sort of a declared variable."""
+        return self._kinds[name]
+
+    @property
+    def variables(self) -> Mapping[str, Any]:
+        return self._vars
+
+    # -- assertions ------------------------------------------------------------------
+
+    def term(self, expr: Expr) -> Any:
+        """Convert ``expr`` over declared variables to a Z3 term."""
+        return to_z3(expr, self._vars)
+
+    def add(self, *exprs: Expr) -> None:
+        """Assert formulas over declared variables."""
+        for expr in exprs:
+            if isinstance(expr, Const) and expr.value is True:
+                continue
+            self._solver.add(self.term(expr))
+
+    def literal(self, name: str) -> Var:
+        """Declare a fresh boolean to use as an assumption literal."""
+        var = self.declare(name, VarKind.BOOL)
+        self._assumptions[name] = self._vars[name]
+        return var
+
+    def push(self) -> None:
+        """Open an assertion scope."""
+        self._solver.push()
+
+    def pop(self) -> None:
+        """Close the innermost assertion scope."""
+        self._solver.pop()
+        self._model = None
+
+    # -- solving ---------------------------------------------------------------------
+
+    def check(self, assumptions: Iterable[Expr] = (), *, timeout: float | None = None) -> SmtAnswer:
+        """Decide the asserted formulas (under ``assumptions``) within ``timeout`` seconds."""
+        import time as _time
+
+        params: dict[str, Any] = {"timeout": 0 if timeout is None else max(1, int(timeout * 1000))}
+        params["rlimit"] = 0 if self._rlimit is None else int(self._rlimit)
+        self._solver.set(**params)
+        terms = [self.term(a) for a in assumptions]
+        start = _time.perf_counter()
+        result = self._solver.check(*terms)
+        seconds = _time.perf_counter() - start
+        self.checks += 1
+        self._model = None
+        if result == z3.sat:
+            self._model = self._solver.model()
+            return SmtAnswer(SmtStatus.SAT, None, seconds)
+        if result == z3.unsat:
+            return SmtAnswer(SmtStatus.UNSAT, None, seconds)
+        reason = str(self._solver.reason_unknown())
+        if "resource" in reason or "rlimit" in reason:
+            reason = f"z3 resource limit (rlimit {self._rlimit}) reached"
+        elif "timeout" in reason or "canceled" in reason:
+            reason = "z3 time-out"
+        else:
+            reason = f"z3 returned unknown: {reason}"
+        return SmtAnswer(SmtStatus.UNKNOWN, reason, seconds)
+
+    def value(self, expr: Expr) -> Fraction | bool | None:
+        """Evaluate ``expr`` in the last model (with model completion) as an exact value.
+
+        Returns ``None`` when the value is irrational (an algebraic number).
+        """
+        if self._model is None:
+            raise AnalysisError("no model: the last check was not sat")
+        return python_value(self._model.eval(self.term(expr), model_completion=True))
+
+    def statistics(self) -> dict[str, Any]:
+        """Return Z3's statistics of the last check as a dict."""
+        st = self._solver.statistics()
+        return {k: st.get_key_value(k) for k in st.keys()}
+
+    def sexpr(self) -> str:
+        """Return the asserted formulas in SMT-LIB form (for debugging)."""
+        return str(self._solver.sexpr())
+
+
+def python_value(term: Any) -> Fraction | bool | None:
+    """Turn a Z3 value into ``Fraction`` or ``bool`` (``None`` for irrational values)."""
+    if z3.is_true(term):
+        return True
+    if z3.is_false(term):
+        return False
+    if z3.is_int_value(term):
+        return Fraction(term.as_long())
+    if z3.is_rational_value(term):
+        return Fraction(term.numerator_as_long(), term.denominator_as_long())
+    if z3.is_algebraic_value(term):
+        return None
+    msg = f"the solver gave a non-constant value {term}"
+    raise AnalysisError(msg)
+
+
+def check_formula(
+    exprs: Iterable[Expr],
+    kinds: Mapping[str, VarKind],
+    *,
+    timeout: float | None = None,
+) -> tuple[SmtStatus, dict[str, Fraction | bool | None]]:
+    """Decide a conjunction of formulas over variables of the given sorts, in a fresh solver.
+
+    Returns the status and, when satisfiable, a model (one value per variable).
+    """
+    ctx = SmtContext()
+    for name, kind in kinds.items():
+        ctx.declare(name, kind)
+    ctx.add(*exprs)
+    answer = ctx.check(timeout=timeout)
+    if answer.status is not SmtStatus.SAT:
+        return answer.status, {}
+    return answer.status, {name: ctx.value(Var(name)) for name in kinds}
+
