@@ -134,3 +134,150 @@ def test_deep_operator_chains_are_a_clean_error(text: str) -> None:
     """Long chains of operators are rejected before any recursive walk could overflow."""
     with pytest.raises(DslSyntaxError, match="nested more than"):
         lang.parse(text)
+
+
+# ---- the catalogue in docs/errors.md is generated from this corpus --------------------
+
+CATALOGUE: list[tuple[str, str, list[tuple[str, str]]]] = [
+    (
+        "Syntax errors",
+        "DslSyntaxError (also a Python SyntaxError): the text is not in the language.",
+        [
+            ("empty_file", "The file has no declaration (only comments or whitespace)."),
+            ("unterminated_comment", "A `/*` comment has no closing `*/`; the error points at its start."),
+            ("bad_character", "A character the language does not use; the hint names the usual intent."),
+            ("invalid_number", "A number runs into letters (`2x`, `1e`); write a product with `*`."),
+            ("syntax_missing_arrow", "An edge needs `->` between its two modes."),
+            ("syntax_flow_without_prime", "A flow names the derivative: `x' = ...`."),
+            ("syntax_reset_with_equals", "A reset assigns with `:=`."),
+            ("syntax_compare_with_equals", "A guard, invariant or predicate compares with `==`."),
+            ("syntax_declare_with_double_equals", "A declaration takes its value with a single `=`."),
+            ("syntax_missing_closing_brace", "A block is not closed; the hint names the bracket left open."),
+            ("syntax_unclosed_parenthesis", "A parenthesis is not closed."),
+            ("syntax_unknown_keyword", "A word where a keyword is expected; a close keyword is suggested."),
+            ("syntax_clause_order", "The clauses of an edge are `when`, `do`, `sync`, in this order."),
+            ("syntax_keyword_as_name", "Keywords are reserved and cannot name anything."),
+            ("syntax_bad_expect", "`expect` takes `holds`, `violated` or `unknown`."),
+            ("prime_outside_flow", "`x'` only exists on the left of a flow."),
+            ("nesting_too_deep", "Brackets or operators nested more than 100 deep."),
+        ],
+    ),
+    (
+        "Name errors",
+        "DslNameError (also a Python NameError): a name is unknown, declared twice or used as "
+        "the wrong kind of thing. Unknown names come with a suggestion when one is close.",
+        [
+            ("unknown_variable", "An expression reads a variable the automaton does not declare."),
+            ("unknown_constant", "A constant expression reads an undeclared name."),
+            ("constant_used_before_declaration", "A constant may only use the constants declared before it."),
+            ("unknown_channel", "`send`, `receive` or `available` names an undeclared channel."),
+            ("unknown_template", "`system` instantiates a template that does not exist."),
+            ("unknown_label_parameter", "The index of a label (`sync start[j]`) uses an unknown name."),
+            ("unknown_function", "A call to a function that is not built in."),
+            ("unknown_mode_in_property", "A property names a mode or variable the instance does not have."),
+            ("unknown_instance_in_property", "A property names an instance that does not exist."),
+            ("edge_to_missing_mode", "An edge starts or ends in a mode that is not declared."),
+            ("duplicate_constant", "Two constants with one name."),
+            ("duplicate_channel", "Two channels with one name."),
+            ("duplicate_template", "Two templates with one name."),
+            ("duplicate_instance", "Two instances with one name (here from overlapping arrays)."),
+            ("duplicate_mode", "Two modes of one automaton with one name."),
+            ("duplicate_variable", "Two variables of one automaton with one name."),
+            ("duplicate_property", "Two checks with one name."),
+            ("no_initial_mode", "Every automaton starts in exactly one `initial` mode."),
+            ("two_initial_modes", "Only one mode can be `initial`."),
+            ("no_instance", "Templates are declared but nothing is instantiated."),
+            ("assign_to_constant", "Only variables can be assigned; constants and parameters cannot."),
+            ("label_used_as_channel", "A label (here a `label` parameter) is used in `send`."),
+            ("channel_used_as_label", "A channel is used in `sync`."),
+            (
+                "qualified_name_in_body",
+                "`instance.x` names belong in properties; a body uses its own names bare.",
+            ),
+            ("ambiguous_property_name", "A bare name in a property belongs to several instances."),
+        ],
+    ),
+    (
+        "Type errors",
+        "DslTypeError (also a Python TypeError): a value has the wrong type, a template the "
+        "wrong number of arguments, or a constant cannot be computed.",
+        [
+            ("template_arity", "A template called with the wrong number of arguments."),
+            ("argument_type", "An argument of the wrong type (a real for an `int` parameter)."),
+            ("guard_type", "A guard must be a condition."),
+            ("invariant_type", "An invariant must be a condition."),
+            ("flow_type", "A rate must be a number."),
+            ("reset_type", "A real value cannot be assigned to an `int`."),
+            ("compare_bool_with_number", "`==` compares two numbers or two conditions."),
+            ("ite_branch_types", "Both branches of `if` have the same type."),
+            ("flow_for_bool", "A `bool` does not change with time, so it has no flow."),
+            (
+                "flow_for_int",
+                "An `int` does not change with time, so it has no flow (also as a default flow).",
+            ),
+            ("int_without_range", "An `int` variable needs its range."),
+            ("int_range_empty", "The range of an `int` is empty."),
+            ("int_initial_outside_range", "The initial value of an `int` lies outside its range."),
+            ("send_wrong_type", "A message must have the channel's type."),
+            ("receive_wrong_type", "A message is received into a variable of the channel's type."),
+            ("channel_two_receivers", "A point-to-point channel has one receiving instance."),
+            ("available_outside_guard", "`available(c)` tests a queue in a guard only."),
+            ("division_by_zero", "A divisor that folds to the constant 0."),
+            ("non_constant_array_size", "The size of a channel array must be a constant integer."),
+            ("index_out_of_range", "A channel index outside the array (checked per instance)."),
+            ("inexact_constant", "A constant must be exact; `sqrt` and friends are not."),
+            ("function_arity", "A built-in function called with the wrong number of arguments."),
+            ("bound_not_integer", "`within` takes a constant integer."),
+        ],
+    ),
+]
+
+_CATALOGUE_HEAD = """\
+# Errors
+
+Every mistake in a model file is reported the same way, by syntax and semantic checks
+alike: `file:line:col: error: message`, the source line with a caret under the
+offending text, and often a `hint:` that says what to try. The command line prints it
+on stderr and exits with code 3; the API raises the error (all are `hybrid.errors.DslError`,
+with `span` and `hint` attributes) and `hybrid.source.render_error(error, text)` renders it.
+
+The parser is total: any text, and any bytes read with `lang.load`, give a network or
+one of these errors, never another exception. A file that is not UTF-8 is a
+`DslSyntaxError` naming the line of the first bad byte.
+
+Parameter overrides (`--param N=8`, `params={"N": "8"}`) that name no constant or give a
+value that is not a number or bool literal of the constant's kind raise `ParameterError`,
+which lists the model's constants.
+
+This catalogue is generated from the golden corpus in `tests/golden/` (one file per
+error kind); the test suite checks that each example gives exactly the text shown.
+"""
+
+
+def render_catalogue() -> str:
+    """Return docs/errors.md: every golden case with its source and diagnostic."""
+    parts = [_CATALOGUE_HEAD]
+    for title, intro, cases in CATALOGUE:
+        parts.append(f"## {title}\n\n{intro}\n")
+        for stem, explanation in cases:
+            source = (GOLDEN / f"{stem}.ha").read_text(encoding="utf-8").rstrip("\n")
+            rendered = (GOLDEN / f"{stem}.txt").read_text(encoding="utf-8").rstrip("\n")
+            parts.append(
+                f"### `{stem}`\n\n{explanation}\n\n```text\n{source}\n```\n\n```text\n{rendered}\n```\n"
+            )
+    return "\n".join(parts)
+
+
+def test_catalogue_covers_the_corpus() -> None:
+    """Every golden case is in the catalogue exactly once, and nothing else is."""
+    stems = [stem for _, _, cases in CATALOGUE for stem, _ in cases]
+    assert sorted(stems) == sorted(p.stem for p in CASES)
+
+
+def test_error_catalogue_is_current() -> None:
+    """docs/errors.md is the catalogue generated from the corpus."""
+    path = GOLDEN.parent.parent / "docs" / "errors.md"
+    text = render_catalogue()
+    if os.environ.get("UPDATE_GOLDEN"):
+        path.write_text(text, encoding="utf-8")
+    assert path.read_text(encoding="utf-8") == text

@@ -185,7 +185,8 @@ def test_checks() -> None:
     """Checks take an optional name, a kind, a predicate, a bound and an expected verdict."""
     net = lang.parse(
         "automaton A { var x: real = 0 initial mode M {} }\ncheck deadlock-free\n"
-        "check p: reachable x > 1 within 3 expect violated\ncheck unreachable A.M\ncheck always x >= 0 expect holds"
+        "check p: reachable x > 1 within 3 expect violated\n"
+        "check unreachable A.M\ncheck always x >= 0 expect holds"
     )
     names = [p.name for p in net.properties]
     assert names == ["deadlock_free_2", "p", "unreachable_4", "always_5"]
@@ -274,3 +275,17 @@ def test_windows_line_endings_and_tabs() -> None:
     with pytest.raises(DslSyntaxError) as info:
         lang.parse("automaton A {\r\n\tinitial mode M {}\r\n\tedge M N\r\n}")
     assert info.value.span is not None and (info.value.span.line, info.value.span.col) == (3, 9)
+
+
+def _doc_blocks(name: str) -> list[str]:
+    text = (ROOT / "docs" / name).read_text(encoding="utf-8")
+    return re.findall(r"```ha\n(.*?)```", text, flags=re.S)
+
+
+def test_language_reference_examples_parse() -> None:
+    """Every `ha` example of docs/language.md parses and survives a round trip."""
+    blocks = _doc_blocks("language.md")
+    assert len(blocks) >= 10
+    for block in blocks:
+        network = lang.parse(block, "doc.ha")
+        assert lang.parse(lang.dump(network), "doc.ha") == network

@@ -174,7 +174,8 @@ def test_one_flow_per_continuous_variable(text: str) -> None:
 def test_available_names_the_receiver() -> None:
     """`available(c)` in a guard becomes Available(c, this instance)."""
     net = lang.parse(
-        "channel c\nautomaton A { var v: bool initial mode M {} edge M -> M when available(c) do receive c(v) }"
+        "channel c\nautomaton A { var v: bool initial mode M {}\n"
+        "  edge M -> M when available(c) do receive c(v) }"
     )
     assert net.automata[0].edges[0].guard == Available("c", "A")
 
@@ -182,7 +183,8 @@ def test_available_names_the_receiver() -> None:
 def test_channel_and_label_parameters() -> None:
     """chan and label parameters stand for the channel and label given as arguments."""
     net = lang.parse(
-        "channel c[2]\ntemplate T(out: chan, go: label) { initial mode M {} edge M -> M do send out(true) sync go }\n"
+        "channel c[2]\ntemplate T(out: chan, go: label) {\n"
+        "  initial mode M {} edge M -> M do send out(true) sync go }\n"
         "system { t = T(c[1], start[2]) }"
     )
     edge = net.automata[0].edges[0]
