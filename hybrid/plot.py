@@ -150,10 +150,10 @@ def _timeline(ax: Any, trajectory: Trajectory, end: float, patch: Any) -> None:
                 if (e - s) / span_total > 0.035:
                     ax.text((s + e) / 2, y, m, ha="center", va="center", fontsize="x-small", clip_on=True)
     step = max(1, int(np.ceil(n / 25)))
-    ticks = [n - 1 - r for r in range(0, n, step)]
-    ax.set_yticks(ticks)
+    labelled = [n - 1 - r for r in range(0, n, step)]
+    ax.set_yticks(labelled)
     ax.set_yticklabels(
-        [trajectory.timeline[n - 1 - t][0] for t in ticks], fontsize="small" if n <= 12 else "x-small"
+        [trajectory.timeline[n - 1 - t][0] for t in labelled], fontsize="small" if n <= 12 else "x-small"
     )
     ax.set_ylim(-0.6, n - 0.4)
     ax.set_xlim(0.0, end if end > 0 else 1.0)

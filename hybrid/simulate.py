@@ -38,8 +38,8 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
-from scipy import integrate
-from scipy.optimize import brentq
+from scipy import integrate  # type: ignore[import-untyped]
+from scipy.optimize import brentq  # type: ignore[import-untyped]
 
 from hybrid.errors import AnalysisError
 from hybrid.expr import (
@@ -166,8 +166,8 @@ def _numeric_compare(op: str, tol: float, f: Fn, g: Fn) -> Fn:
 
 def _fold_compare(op: str, tol: float, x: Any, z: Any, numeric: bool) -> bool:
     if not numeric:
-        return (x == z) if op == "==" else (x != z)
-    diff = x - z
+        return bool(x == z) if op == "==" else bool(x != z)
+    diff = float(x) - float(z)
     return {
         "<": diff < tol,
         "<=": diff <= tol,
@@ -1243,11 +1243,11 @@ class _Flow:
                 crossed = {atoms[k].node: post for root, k, post in hits if root <= window}
                 sol = sol or solver.dense_output()
                 y_star = np.asarray(sol(t_star), dtype=float)
-                sim.record_step(lambda s=sol: s, t_old, t_star, st, include_end=False)
+                sim.record_step(sol, t_old, t_star, st, include_end=False)
                 st.t = t_star
                 st.y = y_star.tolist()
                 return crossed
-            sim.record_step(solver.dense_output, t_old, t_new, st, include_end=True, y_end=yl)
+            sim.record_step(solver.dense_output, t_old, t_new, st, include_end=True, y_end=yl, lazy=True)
             if solver.status == "finished" or t_new >= t_end:
                 st.t = t_end
                 st.y = yl
@@ -1335,22 +1335,26 @@ class _Run:
         if prod.urgent:
             return [0.0] * self.n_cont
         base, var_rates = eng.rhs_parts(prod, st)
-        out = base.tolist()
+        out: list[float] = base.tolist()
         for i, f in var_rates:
-            out[i] = f(t, y, st.d, st.a)
+            out[i] = float(f(t, y, st.d, st.a))
         return out
 
     def record_step(
         self,
-        dense: Callable[[], Callable[[float], np.ndarray]],
+        dense: Any,
         t_old: float,
         t_new: float,
         st: _State,
         *,
         include_end: bool,
         y_end: Sequence[float] | None = None,
+        lazy: bool = False,
     ) -> None:
-        """Record the grid points in ``(t_old, t_new]`` (or the step end without a grid)."""
+        """Record the grid points in ``(t_old, t_new]`` (or the step end without a grid).
+
+        ``dense`` is the step's dense output, or (``lazy``) the function that makes it.
+        """
         if self.dt is None:
             if include_end and y_end is not None:
                 self.sample(t_new, y_end, st, None)
@@ -1362,7 +1366,7 @@ class _Run:
                 break
             if tg > t_old:
                 if sol is None:
-                    sol = dense()
+                    sol = dense() if lazy else dense
                 self.sample(tg, np.asarray(sol(tg)).tolist(), st, None)
             self._next_grid += 1
 
