@@ -24,5 +24,6 @@ automaton Ball {
   edge Fly -> Fly when x <= 0 and v < 0 do v := -c * v
 }
 
-// The only mode bounces back into itself: no sink in the mode graph.
+// Fly's only edge is a self loop, and a self loop does not leave its mode (thesis 4.6):
+// the mode graph has a sink, although the ball bounces until its Zeno time.
 check deadlock-free expect violated
