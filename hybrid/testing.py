@@ -123,6 +123,7 @@ def _source_of(network: Network) -> _Loaded:
 
 def _query_property(network: Network, kind: PropertyKind, predicate: str | Expr, within: int | None) -> Property:
     """Build the property ``kind predicate within K`` in the scope of ``network``."""
+    __tracebackhide__ = True
     if isinstance(predicate, Expr):
         return Property("assertion", kind, predicate, within)
     from hybrid.errors import DslError

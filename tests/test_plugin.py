@@ -11,11 +11,15 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import hybrid.bmc  # noqa: F401  (see below)
 import hybrid.check
+import hybrid.explicit  # noqa: F401
 from hybrid.errors import DslError
 from hybrid.pytest_plugin import HeaderError, parse_header
 
 pytest_plugins = ["pytester"]
+# The analyses (and numpy, z3) are imported here, once: pytester's in-process runs unload
+# the modules first imported inside them, and numpy cannot be imported a second time.
 
 MODELS = Path(__file__).resolve().parent / "models"
 #: Load the plugin explicitly only when its entry point is not installed (a stale install).
@@ -215,6 +219,35 @@ def test_bound_and_timeout_options_reach_the_analyses(pytester: pytest.Pytester)
     assert bad.ret == pytest.ExitCode.USAGE_ERROR
 
 
+def test_header_bound_and_the_marker(pytester: pytest.Pytester) -> None:
+    """A header --bound reaches BMC for every property; -m ha selects model items."""
+    text = (MODELS / "unexpected_deadlock.ha").read_text(encoding="utf-8")
+    pytester.makefile(".ha", team="// pytest: --bound 1\n" + text)
+    pytester.makepyfile("def test_plain():\n    pass\n")
+    result = _run(pytester, "--ha", "-m", "ha", "--junitxml=report.xml")
+    result.assert_outcomes(passed=2, deselected=1)
+    root = ET.parse(pytester.path / "report.xml").getroot()
+    assert {p.get("value") for p in root.iter("property") if p.get("name") == "bound"} == {"1"}
+
+
+def test_github_annotations_from_pytest(pytester: pytest.Pytester, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--ha-github prints one ::error per failing model item and appends a step summary per model."""
+    summary = pytester.path / "summary.md"
+    monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(summary))
+    _copy(pytester, "unexpected_deadlock", "broken", "expected_deadlock")
+    result = _run(pytester, "--ha", "--ha-github")
+    result.assert_outcomes(passed=4, failed=2)
+    commands = [line for line in result.outlines if line.startswith("::")]
+    assert len(commands) == 2
+    assert commands[0].startswith("::error file=broken.ha,line=6,title=hybrid%3A the model does not load::")
+    assert commands[1].startswith("::error file=unexpected_deadlock.ha,line=1,title=hybrid%3A deadlock_free violated")
+    text = summary.read_text(encoding="utf-8")
+    assert "### hybrid check `unexpected_deadlock.ha`" in text and "### hybrid check `expected_deadlock.ha`" in text
+    quiet = _run(pytester, "--ha", "-k", "expected_deadlock and not unexpected", "--ha-github")
+    quiet.assert_outcomes(passed=3, deselected=3)
+    assert not [line for line in quiet.outlines if line.startswith("::")]
+
+
 # --- header syntax -------------------------------------------------------------------
 
 
@@ -276,10 +309,15 @@ def test_helpers_report_the_counterexample_as_a_table(pytester: pytest.Pytester)
 
         def test_missing_model(ha_model):
             ha_model("nothing_here.ha")
+
+        def test_broken_model(ha_model):
+            ha_model("broken.ha")
         """
     )
+    _copy(pytester, "broken")
     result = _run(pytester, "-rA")
-    result.assert_outcomes(passed=2, failed=3)
+    result.assert_outcomes(passed=2, failed=4)
+    result.stdout.fnmatch_lines(["*broken.ha:6:13: error: unexpected '->'; expected a mode name"])
     result.stdout.fnmatch_lines(
         [
             "*AssertionError: unreachable Taker.Stuck within 2: violated (bmc, bound 2)",
@@ -303,6 +341,22 @@ def test_helpers_in_process() -> None:
         assert_reachable(network, "Giver.Give", within=3)
     with pytest.raises(DslError):
         assert_reachable(network, "Giver.Give and", within=3)
+
+
+def test_helpers_read_predicates_of_networks_loaded_elsewhere() -> None:
+    """A network from lang.load is read in its scope through its source file and parameters."""
+    import lang
+
+    from hybrid.model import Network, Property, PropertyKind
+    from hybrid.testing import assert_deadlock_free, assert_unreachable
+
+    network = lang.load(str(MODELS / "expected_deadlock.ha"), params={"wait": "3"})
+    assert assert_unreachable(network, "Giver.Give", within=3).property == "unreachable Giver.Give within 3"
+    with pytest.raises(AssertionError, match="Stuck Stuck"):
+        assert_deadlock_free(network)
+    built = Network(network.automata, network.channels, (Property("p", PropertyKind.DEADLOCK_FREE),))
+    with pytest.raises(ValueError, match="load it with hybrid.testing.load_model"):
+        assert_unreachable(built, "Giver.Give", within=3)
 
 
 # --- the CLI's CI formats ------------------------------------------------------------
