@@ -30,7 +30,7 @@ from hybrid.results import CheckResult, Status
 __all__ = [
     "MAX_ANNOTATIONS",
     "OUTCOMES",
-    "annotations",
+    "annotation_lines",
     "append_step_summary",
     "escape_data",
     "escape_property",
@@ -100,7 +100,8 @@ def failure_text(result: CheckResult, source: str) -> str:
             lines.append("if this is intended, write `expect violated` at the end of its check line")
     elif result.status is Status.UNKNOWN:
         lines.append(
-            "undecided: pin a bound (`within K`), raise the time-out, or write `expect unknown` on its check line"
+            "undecided: pin a bound (`within K`), raise the time-out, "
+            "or write `expect unknown` on its check line"
         )
     if result.complete is False and result.status is Status.HOLDS:
         lines.append("note: a bounded answer (complete=False)")
@@ -184,7 +185,9 @@ def junit(
         kind = outcome(r)
         if kind == "failed":
             counts["failures"] += 1
-            child = ET.SubElement(case, "failure", {"message": _xml_text(summary_line(r)), "type": r.status.value})
+            child = ET.SubElement(
+                case, "failure", {"message": _xml_text(summary_line(r)), "type": r.status.value}
+            )
             child.text = _xml_text(failure_text(r, source))
         elif kind == "unknown":
             tag = "skipped" if unknown == "skipped" else "error"
@@ -240,14 +243,16 @@ def _cut(text: str, limit: int = _MAX_MESSAGE) -> str:
 def _annotation(level: str, result: CheckResult, path: str, source: str) -> str:
     # A property without a check line (the implicit deadlock freedom) is put on line 1.
     fields = [f"file={escape_property(path)}", f"line={result.line or 1}"]
-    verdict = result.status.value if result.as_expected or result.status is Status.UNKNOWN else (
-        f"{result.status.value}, expected {_expected(result).value}"
+    verdict = (
+        result.status.value
+        if result.as_expected or result.status is Status.UNKNOWN
+        else (f"{result.status.value}, expected {_expected(result).value}")
     )
     fields.append(f"title={escape_property(f'hybrid: {result.name} {verdict}')}")
     return f"::{level} {','.join(fields)}::{escape_data(_cut(failure_text(result, source)))}"
 
 
-def annotations(
+def annotation_lines(
     results: Sequence[CheckResult], source: str, environ: Mapping[str, str] | None = None
 ) -> list[str]:
     """Return one workflow command per result that did not pass: errors first, then warnings.
@@ -270,10 +275,9 @@ def limit_annotations(lines: Sequence[str], limit: int = MAX_ANNOTATIONS) -> lis
     if len(lines) <= limit:
         return list(lines)
     left = len(lines) - limit
-    notice = (
-        f"::notice title={escape_property('hybrid: more results')}::"
-        + escape_data(f"{left} more annotation{'s' if left != 1 else ''} left out (limit {limit}); "
-                      "the job log has every result")
+    notice = f"::notice title={escape_property('hybrid: more results')}::" + escape_data(
+        f"{left} more annotation{'s' if left != 1 else ''} left out (limit {limit}); "
+        "the job log has every result"
     )
     return [*lines[:limit], notice]
 
@@ -302,13 +306,13 @@ def github(
 ) -> str:
     """Return GitHub workflow commands for the results, then the text report for the log.
 
-    The commands are :func:`annotations`, at most ``limit`` of them plus a ``::notice``
+    The commands are :func:`annotation_lines`, at most ``limit`` of them plus a ``::notice``
     saying how many were left out. When ``$GITHUB_STEP_SUMMARY`` names a file, the
     markdown of :func:`step_summary` is appended to it.
     """
     from hybrid.report import render_results
 
-    lines = limit_annotations(annotations(results, source, environ), limit)
+    lines = limit_annotations(annotation_lines(results, source, environ), limit)
     lines.append(render_results(results, source))
     append_step_summary(step_summary(results, source), environ)
     return "\n".join(lines)

@@ -37,13 +37,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "HEADER_OPTIONS",
-    "UNKNOWN_POLICIES",
     "Header",
     "HeaderError",
     "ModelErrorItem",
     "ModelFile",
     "PropertyFailure",
     "PropertyItem",
+    "UNKNOWN_POLICIES",
     "ha_model",
     "parse_header",
     "pytest_addoption",
@@ -114,7 +114,11 @@ def _number(option: str, value: str, kind: str, line: int) -> int | float:
     except ValueError:
         msg = f"{option} expects {'an integer' if kind == 'int' else 'a number'}, got {value!r}"
         raise HeaderError(msg, line) from None
-    if number < 0 or (kind == "float" and number == 0) or (option in ("--rlimit", "--max-states") and number < 1):
+    if (
+        number < 0
+        or (kind == "float" and number == 0)
+        or (option in ("--rlimit", "--max-states") and number < 1)
+    ):
         msg = f"{option} expects a positive value, got {value!r}"
         raise HeaderError(msg, line)
     return number
@@ -178,7 +182,9 @@ def parse_header(text: str) -> Header:
             elif kind in ("int", "float"):
                 values[option] = _number(option, value, kind, number)
             elif value not in _CHOICES[option]:
-                raise HeaderError(f"{option} expects one of {', '.join(_CHOICES[option])}, got {value!r}", number)
+                raise HeaderError(
+                    f"{option} expects one of {', '.join(_CHOICES[option])}, got {value!r}", number
+                )
             else:
                 values[option] = value
             i += 1
@@ -221,20 +227,48 @@ _FOUND = pytest.StashKey[list[tuple[str, Any]]]()
 def pytest_addoption(parser: pytest.Parser) -> None:
     """Add ``--ha`` and friends, and the ``ha_*`` ini options."""
     group = parser.getgroup("hybrid", "hybrid automata models (*.ha)")
-    group.addoption("--ha", action="store_true", default=False, dest="ha",
-                    help="collect *.ha model files and run each declared check as a test item")
-    group.addoption("--ha-param", action="append", default=[], dest="ha_params", metavar="[GLOB:]NAME=VALUE",
-                    help="override a constant in every collected model (or those matching GLOB); repeatable")
-    group.addoption("--ha-unknown", choices=UNKNOWN_POLICIES, default=None, dest="ha_unknown",
-                    help="report an undecided property as skip (default), xfail or fail")
-    group.addoption("--ha-bound", default=None, dest="ha_bound", metavar="K",
-                    help="check every property by BMC up to K jumps (as `hybrid check --bound`)")
-    group.addoption("--ha-timeout", default=None, dest="ha_timeout", metavar="SECONDS",
-                    help="time-out per property")
-    group.addoption("--ha-github", action="store_true", default=None, dest="ha_github",
-                    help="print GitHub annotations for the model items that did not pass, and a step summary")
-    parser.addini("ha_paths", type="paths", default=[],
-                  help="paths whose *.ha files are collected without --ha")
+    group.addoption(
+        "--ha",
+        action="store_true",
+        default=False,
+        dest="ha",
+        help="collect *.ha model files and run each declared check as a test item",
+    )
+    group.addoption(
+        "--ha-param",
+        action="append",
+        default=[],
+        dest="ha_params",
+        metavar="[GLOB:]NAME=VALUE",
+        help="override a constant in every collected model (or those matching GLOB); repeatable",
+    )
+    group.addoption(
+        "--ha-unknown",
+        choices=UNKNOWN_POLICIES,
+        default=None,
+        dest="ha_unknown",
+        help="report an undecided property as skip (default), xfail or fail",
+    )
+    group.addoption(
+        "--ha-bound",
+        default=None,
+        dest="ha_bound",
+        metavar="K",
+        help="check every property by BMC up to K jumps (as `hybrid check --bound`)",
+    )
+    group.addoption(
+        "--ha-timeout", default=None, dest="ha_timeout", metavar="SECONDS", help="time-out per property"
+    )
+    group.addoption(
+        "--ha-github",
+        action="store_true",
+        default=None,
+        dest="ha_github",
+        help="print GitHub annotations for the model items that did not pass, and a step summary",
+    )
+    parser.addini(
+        "ha_paths", type="paths", default=[], help="paths whose *.ha files are collected without --ha"
+    )
     parser.addini("ha_params", type="linelist", default=[], help="[GLOB:]NAME=VALUE overrides, as --ha-param")
     parser.addini("ha_unknown", default="skip", help="undecided property: skip, xfail or fail")
     parser.addini("ha_bound", default="", help="bound for every property (as --ha-bound)")
@@ -287,10 +321,16 @@ def pytest_configure(config: pytest.Config) -> None:
         ini_params=_setting_params(config.getini("ha_params"), "ha_params"),
         cli_params=_setting_params(config.getoption("ha_params"), "--ha-param"),
         unknown=unknown,
-        bound=_setting_number("--ha-bound" if bound is not None else "ha_bound",
-                              bound if bound is not None else config.getini("ha_bound"), int),
-        timeout=_setting_number("--ha-timeout" if timeout is not None else "ha_timeout",
-                                timeout if timeout is not None else config.getini("ha_timeout"), float),
+        bound=_setting_number(
+            "--ha-bound" if bound is not None else "ha_bound",
+            bound if bound is not None else config.getini("ha_bound"),
+            int,
+        ),
+        timeout=_setting_number(
+            "--ha-timeout" if timeout is not None else "ha_timeout",
+            timeout if timeout is not None else config.getini("ha_timeout"),
+            float,
+        ),
         github=bool(config.getoption("ha_github") or config.getini("ha_github")),
     )
     config.stash[_FOUND] = []
@@ -343,7 +383,11 @@ class ModelFile(pytest.File):
 
     def _scoped(self, params: Sequence[tuple[str | None, str, str]]) -> Iterator[tuple[str, str]]:
         for scope, name, value in params:
-            if scope is None or fnmatch.fnmatch(self.display, scope) or fnmatch.fnmatch(self.path.name, scope):
+            if (
+                scope is None
+                or fnmatch.fnmatch(self.display, scope)
+                or fnmatch.fnmatch(self.path.name, scope)
+            ):
                 yield name, value
 
     def collect(self) -> Iterator[pytest.Item]:
@@ -357,15 +401,23 @@ class ModelFile(pytest.File):
             from hybrid.source import Span, render_diagnostic
 
             span = Span(self.display, error.line, 1)
-            message = render_diagnostic(self.text, span, error.message,
-                                        "a header line reads `// pytest: --param N=3 --bound 8 --timeout 20`")
+            message = render_diagnostic(
+                self.text,
+                span,
+                error.message,
+                "a header line reads `// pytest: --param N=3 --bound 8 --timeout 20`",
+            )
             yield ModelErrorItem.from_parent(self, name=_ERROR_ITEM, message=message, line=error.line)
             return
-        self.unknown = settings.unknown if self.config.getoption("ha_unknown") else (header.unknown or settings.unknown)
+        self.unknown = (
+            settings.unknown if self.config.getoption("ha_unknown") else (header.unknown or settings.unknown)
+        )
         try:
             network = self._parse(self._params(header, settings))
         except _ModelProblem as problem:
-            yield ModelErrorItem.from_parent(self, name=_ERROR_ITEM, message=problem.message, line=problem.line)
+            yield ModelErrorItem.from_parent(
+                self, name=_ERROR_ITEM, message=problem.message, line=problem.line
+            )
             return
         if header.delivery is not None:
             from hybrid.model import Delivery
@@ -404,9 +456,15 @@ class ModelFile(pytest.File):
         cli_bound = self.config.getoption("ha_bound")
         cli_timeout = self.config.getoption("ha_timeout")
         # Precedence: --ha-bound/--ha-timeout over the header over ha_bound/ha_timeout.
-        bound = settings.bound if cli_bound is not None else (header.bound if header.bound is not None else settings.bound)
-        timeout = settings.timeout if cli_timeout is not None else (
-            header.timeout if header.timeout is not None else settings.timeout
+        bound = (
+            settings.bound
+            if cli_bound is not None
+            else (header.bound if header.bound is not None else settings.bound)
+        )
+        timeout = (
+            settings.timeout
+            if cli_timeout is not None
+            else (header.timeout if header.timeout is not None else settings.timeout)
         )
         return CheckOptions(
             method=header.method or defaults.method,
@@ -424,7 +482,9 @@ class ModelFile(pytest.File):
             from hybrid.check import check_network
 
             assert self.network is not None and self.options is not None
-            selected = [i.name for i in self.session.items if isinstance(i, PropertyItem) and i.parent is self]
+            selected = [
+                i.name for i in self.session.items if isinstance(i, PropertyItem) and i.parent is self
+            ]
             if name not in selected:
                 selected.append(name)
             try:
@@ -447,6 +507,8 @@ class _ModelProblem(Exception):
 class ModelErrorItem(pytest.Item):
     """The one item of a model that does not parse: it fails with the diagnostic."""
 
+    parent: ModelFile
+
     def __init__(self, *, message: str, line: int | None = None, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.message = message
@@ -454,7 +516,7 @@ class ModelErrorItem(pytest.Item):
         self.add_marker("ha")
 
     def runtest(self) -> None:
-        self.config.stash[_FOUND].append((self.parent.display, self))  # type: ignore[attr-defined]
+        self.config.stash[_FOUND].append((self.parent.display, self))
         raise PropertyFailure(self.message)
 
     def repr_failure(self, excinfo: pytest.ExceptionInfo[BaseException], style: Any = None) -> str:
@@ -482,8 +544,11 @@ class PropertyItem(pytest.Item):
         result = self.parent.result(self.name)
         self.config.stash[_FOUND].append((self.parent.display, result))
         self.user_properties.extend(
-            [("status", result.status.value), ("method", result.method),
-             ("expect", (result.expect.value if result.expect else "holds"))]
+            [
+                ("status", result.status.value),
+                ("method", result.method),
+                ("expect", (result.expect.value if result.expect else "holds")),
+            ]
         )
         if result.bound is not None:
             self.user_properties.append(("bound", result.bound))
@@ -579,9 +644,10 @@ def pytest_terminal_summary(terminalreporter: Any, exitstatus: int, config: pyte
         else:
             title = ci_formats.escape_property("hybrid: the model does not load")
             path = ci_formats.escape_property(display)
-            lines.append(f"::error file={path},line={value.line or 1},title={title}::{ci_formats.escape_data(value.message)}")
+            message = ci_formats.escape_data(value.message)
+            lines.append(f"::error file={path},line={value.line or 1},title={title}::{message}")
     for display, results in by_model.items():
-        lines += ci_formats.annotations(results, display)
+        lines += ci_formats.annotation_lines(results, display)
         ci_formats.append_step_summary(ci_formats.step_summary(results, display))
     if lines:
         terminalreporter.section("hybrid: GitHub annotations")

@@ -72,7 +72,9 @@ def _param(value: ParamValue) -> str | Fraction | bool:
     raise TypeError(msg)
 
 
-def parse_model(text: str, filename: str = "<string>", params: Mapping[str, ParamValue] | None = None) -> Network:
+def parse_model(
+    text: str, filename: str = "<string>", params: Mapping[str, ParamValue] | None = None
+) -> Network:
     """Parse model text with ``lang.parse`` and keep the text for predicate helpers."""
     import lang
 
@@ -121,10 +123,12 @@ def _source_of(network: Network) -> _Loaded:
     raise ValueError(msg)
 
 
-def _query_property(network: Network, kind: PropertyKind, predicate: str | Expr, within: int | None) -> Property:
+def _query_property(
+    network: Network, kind: PropertyKind, predicate: str | Expr, within: int | None
+) -> Property:
     """Build the property ``kind predicate within K`` in the scope of ``network``."""
     __tracebackhide__ = True
-    if isinstance(predicate, Expr):
+    if not isinstance(predicate, str):
         return Property("assertion", kind, predicate, within)
     from hybrid.errors import DslError
     from hybrid.source import render_diagnostic
@@ -149,7 +153,9 @@ def _query_property(network: Network, kind: PropertyKind, predicate: str | Expr,
     return parsed.get_property(name)
 
 
-def _check(network: Network, prop: Property, options: CheckOptions | None, timeout: float | None) -> CheckResult:
+def _check(
+    network: Network, prop: Property, options: CheckOptions | None, timeout: float | None
+) -> CheckResult:
     from dataclasses import replace
 
     from hybrid.check import CheckOptions, check_property

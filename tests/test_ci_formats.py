@@ -19,7 +19,12 @@ def _trace() -> Trace:
     return Trace(
         (
             TraceStep((("r1", "A"), ("r2", "A")), (("r1.x", Fraction(0)),)),
-            TraceStep((("r1", "L"), ("r2", "L")), (("r1.x", Fraction(3, 2)),), edges=(("r1", "A", "L"),), label="lost"),
+            TraceStep(
+                (("r1", "L"), ("r2", "L")),
+                (("r1.x", Fraction(3, 2)),),
+                edges=(("r1", "A", "L"),),
+                label="lost",
+            ),
         ),
         kind="mode-path",
     )
@@ -63,7 +68,12 @@ def test_junit_parses_with_one_testcase_per_property() -> None:
     suite = root.find("testsuite")
     assert suite is not None
     assert suite.get("name") == SOURCE
-    assert (suite.get("tests"), suite.get("failures"), suite.get("skipped"), suite.get("errors")) == ("7", "3", "1", "0")
+    assert (suite.get("tests"), suite.get("failures"), suite.get("skipped"), suite.get("errors")) == (
+        "7",
+        "3",
+        "1",
+        "0",
+    )
     assert suite.get("time") == "1.500"
     cases = {c.get("name"): c for c in suite.iter("testcase")}
     assert list(cases) == [r.name for r in _mixed()]
@@ -113,7 +123,7 @@ def test_junit_unknown_as_error() -> None:
 
 def test_junit_escapes_markup_and_control_characters() -> None:
     """Property text with markup and control characters still yields well-formed XML."""
-    result = _result("odd", Status.VIOLATED, reason="x < 3 & y > 2 \x01 \"q\"")
+    result = _result("odd", Status.VIOLATED, reason='x < 3 & y > 2 \x01 "q"')
     root = ET.fromstring(junit([result], "a&b.ha", None))
     failure = root.find(".//failure")
     assert failure is not None and "x < 3 & y > 2 ?" in (failure.text or "")
@@ -134,7 +144,9 @@ def test_github_annotations_point_at_check_lines() -> None:
     """Unexpected verdicts are errors at their check line, unknown ones warnings."""
     text = github(_mixed(), SOURCE, environ={})
     commands = _commands(text)
-    assert commands[0].startswith(f"::error file={SOURCE},line=20,title=hybrid%3A dead violated%2C expected holds::")
+    assert commands[0].startswith(
+        f"::error file={SOURCE},line=20,title=hybrid%3A dead violated%2C expected holds::"
+    )
     assert any(c.startswith(f"::error file={SOURCE},line=23,") for c in commands)
     assert any(c.startswith(f"::error file={SOURCE},line=1,title=hybrid%3A deadlock_free") for c in commands)
     warnings = [c for c in commands if c.startswith("::warning")]

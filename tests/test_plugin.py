@@ -1,4 +1,4 @@
-"""The pytest plugin: collection of *.ha models, outcomes, options, helpers, and the CI formats via the CLI."""
+"""The pytest plugin: collecting *.ha models, outcomes, options, helpers; the CI formats via the CLI."""
 
 from __future__ import annotations
 
@@ -23,10 +23,14 @@ pytest_plugins = ["pytester"]
 
 MODELS = Path(__file__).resolve().parent / "models"
 #: Load the plugin explicitly only when its entry point is not installed (a stale install).
-PLUGIN = [] if any(e.value == "hybrid.pytest_plugin" for e in entry_points(group="pytest11")) else [
-    "-p",
-    "hybrid.pytest_plugin",
-]
+PLUGIN = (
+    []
+    if any(e.value == "hybrid.pytest_plugin" for e in entry_points(group="pytest11"))
+    else [
+        "-p",
+        "hybrid.pytest_plugin",
+    ]
+)
 
 
 def _copy(pytester: pytest.Pytester, *names: str) -> None:
@@ -72,7 +76,9 @@ def test_ha_paths_ini_collects_without_the_flag(pytester: pytest.Pytester) -> No
         )
     pytester.makeini("[pytest]\nha_paths = models\n")
     result = _run(pytester, "--collect-only", "-q")
-    result.stdout.fnmatch_lines(["models/team.ha::sinks", "models/team.ha::handed", "models/team.ha::dropped"])
+    result.stdout.fnmatch_lines(
+        ["models/team.ha::sinks", "models/team.ha::handed", "models/team.ha::dropped"]
+    )
     result.stdout.no_fnmatch_line("other/*")
 
 
@@ -86,7 +92,7 @@ def test_unexpected_deadlock_fails_with_the_path_to_the_sink(pytester: pytest.Py
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(
         [
-            "*unexpected_deadlock.ha: deadlock_free: deadlock-free is violated (*), but the model expects holds",
+            "*unexpected_deadlock.ha: deadlock_free: deadlock-free is violated (*), but the model expects holds",  # noqa: E501
             "*a path of the mode graph (guards ignored)*",
             "step*mode*edges*label*",
             "0*Hold Wait*",
@@ -102,7 +108,9 @@ def test_expected_violations_pass(pytester: pytest.Pytester) -> None:
     _copy(pytester, "expected_deadlock")
     result = _run(pytester, "--ha", "-v")
     result.assert_outcomes(passed=3)
-    result.stdout.fnmatch_lines(["*expected_deadlock.ha::sinks PASSED*", "*expected_deadlock.ha::handed PASSED*"])
+    result.stdout.fnmatch_lines(
+        ["*expected_deadlock.ha::sinks PASSED*", "*expected_deadlock.ha::handed PASSED*"]
+    )
 
 
 def test_cli_parameters_override_the_header(pytester: pytest.Pytester) -> None:
@@ -111,8 +119,10 @@ def test_cli_parameters_override_the_header(pytester: pytest.Pytester) -> None:
     result = _run(pytester, "--ha", "--ha-param", "wait=1")
     result.assert_outcomes(passed=2, failed=1)
     result.stdout.fnmatch_lines(
-        ["*handed: reachable Giver.Give within 3 holds (bmc, bound 3), but the model expects violated*",
-         "*change (or drop) `expect violated`*"]
+        [
+            "*handed: reachable Giver.Give within 3 holds (bmc, bound 3), but the model expects violated*",
+            "*change (or drop) `expect violated`*",
+        ]
     )
 
 
@@ -130,7 +140,9 @@ def test_a_model_that_does_not_parse_is_one_failing_item(pytester: pytest.Pytest
     _copy(pytester, "broken")
     result = _run(pytester, "--ha")
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["broken.ha:6:*: error: *", "*edge A -> -> B*", "*^*", "FAILED broken.ha::model*"])
+    result.stdout.fnmatch_lines(
+        ["broken.ha:6:*: error: *", "*edge A -> -> B*", "*^*", "FAILED broken.ha::model*"]
+    )
 
 
 def test_a_bad_header_is_one_failing_item(pytester: pytest.Pytester) -> None:
@@ -240,9 +252,14 @@ def test_github_annotations_from_pytest(pytester: pytest.Pytester, monkeypatch: 
     commands = [line for line in result.outlines if line.startswith("::")]
     assert len(commands) == 2
     assert commands[0].startswith("::error file=broken.ha,line=6,title=hybrid%3A the model does not load::")
-    assert commands[1].startswith("::error file=unexpected_deadlock.ha,line=1,title=hybrid%3A deadlock_free violated")
+    assert commands[1].startswith(
+        "::error file=unexpected_deadlock.ha,line=1,title=hybrid%3A deadlock_free violated"
+    )
     text = summary.read_text(encoding="utf-8")
-    assert "### hybrid check `unexpected_deadlock.ha`" in text and "### hybrid check `expected_deadlock.ha`" in text
+    assert (
+        "### hybrid check `unexpected_deadlock.ha`" in text
+        and "### hybrid check `expected_deadlock.ha`" in text
+    )
     quiet = _run(pytester, "--ha", "-k", "expected_deadlock and not unexpected", "--ha-github")
     quiet.assert_outcomes(passed=3, deselected=3)
     assert not [line for line in quiet.outlines if line.startswith("::")]
@@ -346,7 +363,6 @@ def test_helpers_in_process() -> None:
 def test_helpers_read_predicates_of_networks_loaded_elsewhere() -> None:
     """A network from lang.load is read in its scope through its source file and parameters."""
     import lang
-
     from hybrid.model import Network, Property, PropertyKind
     from hybrid.testing import assert_deadlock_free, assert_unreachable
 
