@@ -11,7 +11,9 @@
 // read with a docking tolerance `eps`, since the approach x' = k (x - xb) with
 // k < 0 closes in exponentially and never reaches 0 in finite time; on docking the
 // robot's box estimate is set to its own position (xb := x); in Transport the
-// estimate drifts (xb' in [v - drift, v + drift]) so that contact can be lost.
+// estimate drifts (xb' in [v - drift, v + drift]) so that contact can be lost; and
+// the flags a robot was told are cleared when the team regroups after a loss (the
+// thesis's tables never reset them, which would leave a second transport stuck).
 
 const k = -1          // approach gain (k < 0: the robot closes in)
 const v = 0.5         // transport speed, the leader's plan f(t) = v
@@ -49,9 +51,9 @@ template Robot(out: chan, inp: chan, start: real, box: real, mine: label, theirs
   edge W -> T when DockOk == true sync BeginTransportation
   edge T -> T when available(inp) do receive inp(LostBox), send out(true)
   edge T -> L when abs(x - xb) >= eps do send out(true)
-  edge T -> A when LostBox == true sync theirs
+  edge T -> A when LostBox == true do LostBox := false, DockOk := false sync theirs
   edge L -> L when available(inp) do receive inp(ACKrecv)
-  edge L -> A when ACKrecv == true sync mine
+  edge L -> A when ACKrecv == true do ACKrecv := false, DockOk := false sync mine
 }
 
 system {
