@@ -21,7 +21,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 from hybrid.errors import DslSyntaxError, HybridError
 from hybrid.source import Span
 from lang import syntax as s
-from lang.transform import ToSyntax
+from lang.transform import KEYWORDS, ToSyntax, span_of_token
 
 __all__ = ["MAX_NESTING", "grammar", "parse_syntax"]
 
@@ -168,11 +168,18 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
         "automaton A { edge M - N }",
         "automaton A { edge M => N }",
         "automaton A { edge M to N }",
+        "automaton A { edge M",
+        "automaton A { edge M { }",
     ],
     (None, "an edge names its modes: `edge SRC -> DST`"): [
         "automaton A { edge -> N }",
         "automaton A { edge M -> -> N }",
-        "automaton A { edge M -> when x > 0 }",
+        "automaton A { edge M -> }",
+        "automaton A { edge M -> { }",
+        "automaton A { edge M ->",
+        "automaton A { edge }",
+        "automaton A { edge",
+        "automaton A { edge when x > 0 }",
     ],
     ("a flow needs a prime after the variable, as in x' = ...", _FLOW): [
         "automaton A { mode M { flow x = 1 } }",
@@ -384,12 +391,14 @@ def _rule_label(token_type: str, expected: set[str]) -> tuple[str | None, str] |
 
 @functools.cache
 def _example_index() -> dict[tuple[object, ...], tuple[str | None, str]]:
-    """Parse every bad example once and index it by the tokens the parser would accept.
+    """Parse every bad example once and index how it fails.
 
     Lark's own ``match_examples`` compares parser states, and so the depth of the parser
     stack, which changes with every optional part written before the error (`initial`,
-    template parameters, earlier declarations); the set of acceptable tokens, with the
-    unexpected token, identifies the situation in every context.
+    template parameters, earlier declarations). We key on what the parser would have
+    accepted, the unexpected token, and the last symbol it read, which identify the
+    situation in every context; a key without the last symbol serves as a fallback when
+    the accepted set says enough on its own.
     """
     index: dict[tuple[object, ...], tuple[str | None, str]] = {}
     for label, examples in SYNTAX_EXAMPLES.items():
@@ -397,26 +406,38 @@ def _example_index() -> dict[tuple[object, ...], tuple[str | None, str]]:
             try:
                 grammar().parse(example)
             except (UnexpectedToken, UnexpectedEOF) as error:
-                key = _example_key(error)
-                index.setdefault(key + (error.token.type,), label)
-                index.setdefault(key, label)
+                accepts, token, last = _example_key(error)
+                index.setdefault((accepts, token, last), label)
+                if len(accepts) > 1:
+                    index.setdefault((accepts, token), label)
             except UnexpectedInput:
                 continue
     return index
 
 
-def _example_key(error: UnexpectedInput) -> tuple[object, ...]:
-    accepts = getattr(error, "accepts", None) or getattr(error, "expected", None) or ()
-    return (frozenset(accepts),)
+def _example_key(error: UnexpectedInput) -> tuple[frozenset[str], str | None, str | None]:
+    accepts = frozenset(getattr(error, "accepts", None) or getattr(error, "expected", None) or ())
+    token = getattr(getattr(error, "token", None), "type", None)
+    state = getattr(error, "state", None)
+    values = getattr(state, "value_stack", None) or [None]
+    last = values[-1]
+    if isinstance(last, Token):
+        symbol: str | None = last.type
+    elif isinstance(last, Tree):
+        symbol = str(last.data)
+    else:
+        symbol = None
+    return accepts, token, symbol
 
 
 def _match_example(error: UnexpectedInput) -> tuple[str | None, str] | None:
     """Return the (message, hint) of the bad example that fails like ``error``, if any."""
     index = _example_index()
-    key = _example_key(error)
-    token = getattr(error, "token", None)
-    label = index.get(key + (getattr(token, "type", None),))
-    return label if label is not None else index.get(key)
+    accepts, token, last = _example_key(error)
+    label = index.get((accepts, token, last))
+    if label is None and len(accepts) > 1:
+        label = index.get((accepts, token))
+    return label
 
 
 def _syntax_error(
@@ -447,12 +468,19 @@ def _syntax_error(
         pos = token.start_pos if token.start_pos is not None else 0
         span = _span_at(text, filename, pos, max(1, len(str(token))))
         shown = f"'{token}'"
+    values = getattr(error.state, "value_stack", None) or [None]
+    last = values[-1]
+    if isinstance(last, Token) and last.type == "NAME" and str(last) in KEYWORDS:
+        # The lexer reads a keyword as a name where only a name can come (`edge A -> when`).
+        msg = f"'{last}' is a keyword and cannot be used as a name"
+        hint = f"a name is expected here (is one missing?); to use the word, rename it, as '{last}_'"
+        return DslSyntaxError(msg, span_of_token(filename, last), hint=hint)
     accepts = getattr(error, "accepts", None) or getattr(error, "expected", None) or set()
     expected = set(accepts)
     previous = _previous_token(text, pos)
     message = f"unexpected {shown}; expected {_describe_expected(expected, previous)}"
     keywords = sorted(r.strip('"') for r in map(_terminal_repr, expected) if re.fullmatch(r'"[a-z-]+"', r))
-    if token.type == "NAME" and "NAME" not in expected and keywords:
+    if token.type == "NAME" and "NAME" not in expected and keywords and not _OPERATORS & _canonical(expected):
         message = f"unknown keyword '{token}'; expected {_describe_expected(expected, previous)}"
         close = difflib.get_close_matches(str(token), keywords, n=1)
         if close:
