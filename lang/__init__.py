@@ -7,23 +7,23 @@ docs/errors.md the errors it reports.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from fractions import Fraction
-from os import PathLike
+from collections.abc import Mapping as _Mapping
+from fractions import Fraction as _Fraction
+from os import PathLike as _PathLike
 
-from hybrid.errors import DslSyntaxError
-from hybrid.model import Network
-from hybrid.source import Span
-from lang.parser import parse_syntax
+from hybrid.errors import DslSyntaxError as _DslSyntaxError
+from hybrid.model import Network as _Network
+from hybrid.source import Span as _Span
+from lang.parser import parse_syntax as _parse_syntax
 from lang.printer import dump
-from lang.resolve import resolve
+from lang.resolve import resolve as _resolve
 
 __all__ = ["dump", "load", "parse"]
 
-ParamValues = Mapping[str, "str | Fraction | bool"]
+_ParamValues = _Mapping[str, "str | _Fraction | bool"]
 
 
-def parse(text: str, filename: str = "<string>", params: ParamValues | None = None) -> Network:
+def parse(text: str, filename: str = "<string>", params: _ParamValues | None = None) -> _Network:
     """Parse model text into a Network, overriding constants with ``params``.
 
     Parameters
@@ -46,11 +46,11 @@ def parse(text: str, filename: str = "<string>", params: ParamValues | None = No
     >>> net.automata[0].modes[0].flows[0].variable
     'A.x'
     """
-    module = parse_syntax(text, filename)
-    return resolve(module, params)
+    module = _parse_syntax(text, filename)
+    return _resolve(module, params)
 
 
-def load(path: str | PathLike[str], params: ParamValues | None = None) -> Network:
+def load(path: str | PathLike[str], params: _ParamValues | None = None) -> _Network:
     """Read a model file (UTF-8) and parse it; see ``parse``.
 
     Raises
@@ -70,7 +70,7 @@ def load(path: str | PathLike[str], params: ParamValues | None = None) -> Networ
         line = before.count(b"\n") + 1
         col = len(before) - (before.rfind(b"\n") + 1) + 1
         msg = f"the file is not valid UTF-8: byte 0x{data[error.start]:02x} at line {line} cannot be decoded"
-        raise DslSyntaxError(msg, Span(filename, line, col), hint="save the file as UTF-8") from None
+        raise _DslSyntaxError(msg, _Span(filename, line, col), hint="save the file as UTF-8") from None
     if text.startswith("\ufeff"):
         text = text[1:]
     return parse(text, filename, params)
