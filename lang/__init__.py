@@ -50,7 +50,7 @@ def parse(text: str, filename: str = "<string>", params: _ParamValues | None = N
     return _resolve(module, params)
 
 
-def load(path: str | PathLike[str], params: _ParamValues | None = None) -> _Network:
+def load(path: str | _PathLike[str], params: _ParamValues | None = None) -> _Network:
     """Read a model file (UTF-8) and parse it; see ``parse``.
 
     Raises
