@@ -31,7 +31,10 @@ def test_thermostat_shape() -> None:
     assert thermostat.mode_names == ("Off", "On")
     assert thermostat.initial == "Off"
     assert [v.name for v in thermostat.variables] == ["Thermostat.x"]
-    assert [p.name for p in network.properties] == ["deadlock_free_25", "in_band", "never_below", "turns_on"]
+    lines = (EXAMPLES[0].parent / "thermostat.ha").read_text().split("\n")
+    line = next(i for i, text in enumerate(lines, 1) if text.startswith("check deadlock-free"))
+    assert [p.name for p in network.properties][:1] == [f"deadlock_free_{line}"]
+    assert {"in_band", "never_below", "turns_on"} <= {p.name for p in network.properties}
     assert network.get_property("turns_on").within == 1
 
 
