@@ -446,6 +446,14 @@ class _Flow:
 
 
 @dataclass(frozen=True, slots=True)
+class _UrgentSplit:
+    """The numeric guard of an urgent jump as DNF pieces, with the constant rates it sees."""
+
+    pieces: tuple[tuple[Expr, ...], ...]
+    rates: tuple[tuple[str, Fraction], ...]
+
+
+@dataclass(frozen=True, slots=True)
 class _Inv:
     """A mode's invariant: the expression and its DNF pieces (None if too large)."""
 
@@ -488,11 +496,15 @@ class _Info:
             straight = all(f.kind in ("const", "rect") for f in flows)
             if straight and not (inv.linear and (inv.pieces is not None and (len(inv.pieces) <= 1 or inv.separated))):
                 self.overapprox.add("nonconvex-overapprox")
-        for combo in self.combos:
-            if combo.urgent:
-                for ai, ei in combo.parts:
-                    if self._reads_continuous(self.automata[ai].edges[ei].guard):
-                        self.overapprox.add("urgency-overapprox")
+        #: For urgent jumps whose guards read continuous variables: the exact split
+        #: (numeric guard pieces and constant rates), or None when over-approximated.
+        self.urgent_split: dict[int, _UrgentSplit | None] = {}
+        for j, combo in enumerate(self.combos):
+            if combo.urgent and any(self._reads_continuous(self.automata[ai].edges[ei].guard) for ai, ei in combo.parts):
+                split = self._urgent_split(combo)
+                self.urgent_split[j] = split
+                if split is None:
+                    self.overapprox.add("urgency-overapprox")
         for f in self.flows.values():
             if f.kind == "affine":
                 self.overapprox.add("affine-overapprox")
@@ -544,6 +556,42 @@ class _Info:
                 if e.label is None:
                     combos.append(_Combo(None, ((i, j),), e.urgent))
         return tuple(combos)
+
+    def _urgent_split(self, combo: _Combo) -> _UrgentSplit | None:
+        """Split an urgent jump's guards into a numeric part with constant rates, if possible."""
+        numeric: list[Expr] = []
+        rates: dict[str, Fraction] = {TIME: Fraction(1)}
+        for ai, ei in combo.parts:
+            e = self.automata[ai].edges[ei]
+            parts = e.guard.operands if isinstance(e.guard, BoolOp) and e.guard.op == "and" else (e.guard,)
+            numeric.extend(p for p in parts if self._reads_continuous(p))
+            for x in self.continuous[ai]:
+                f = self.flows[(ai, e.source, x)]
+                if f.kind == "const":
+                    assert f.lo is not None
+                    rates[x] = f.lo
+            for act in e.actions:
+                if not isinstance(act, Receive) and self._reads_continuous(act.value):
+                    if isinstance(act, Assign) and self.kinds[act.variable] is VarKind.INT:
+                        return None
+        try:
+            pieces = _dnf(conjoin(*numeric), self.numeric)
+        except _TooBig:
+            return None
+        for piece in pieces:
+            for atom in piece:
+                if not self.numeric(atom):
+                    return None
+                if not (isinstance(atom, Compare) and atom.op in ("<", "<=", ">", ">=", "==")):
+                    return None
+                lin = _linear(Binary("-", atom.left, atom.right))
+                if lin is None:
+                    return None
+                for v in lin[0]:
+                    if self.kinds.get(v, VarKind.REAL).continuous or v == TIME:
+                        if v not in rates:
+                            return None
+        return _UrgentSplit(tuple(tuple(pc) for pc in pieces), tuple(sorted(rates.items())))
 
     def _reads_continuous(self, expr: Expr) -> bool:
         return any(v == TIME or (v in self.kinds and self.kinds[v].continuous) for v in free_vars(expr))
@@ -1376,7 +1424,9 @@ class Unrolling:
 
     # -- jumps -----------------------------------------------------------------------
 
-    def execute(self, j: int, pt: _Point, fresh: tuple[int, int] | None = None) -> _Exec:
+    def execute(
+        self, j: int, pt: _Point, fresh: tuple[int, int] | None = None, numeric_guards: bool = True
+    ) -> _Exec:
         """Encode joint jump ``j`` from state ``pt``: its enabling condition and effect.
 
         With ``fresh=(step, j)`` a delayed send gets a fresh arrival time; without, the
@@ -1388,7 +1438,11 @@ class Unrolling:
         for ai, ei in combo.parts:
             e = info.automata[ai].edges[ei]
             cond.append(self._mode_is(pt, ai, e.source))
-            cond.append(self.at(e.guard, pt))
+            guard = e.guard
+            if not numeric_guards:
+                parts = guard.operands if isinstance(guard, BoolOp) and guard.op == "and" else (guard,)
+                guard = conjoin(*(p for p in parts if not info.numeric(p)))
+            cond.append(self.at(guard, pt))
         env = dict(pt.env)
         queues = dict(pt.queues)
         now = pt.env[TIME]
@@ -1647,9 +1701,18 @@ class Unrolling:
                         cons.append(_implies(conjoin(here, pos), inv))
         if still:
             cons.append(_implies(_eq(d, ZERO), conjoin(*still)))
-        urgent = self.urgent_enabled(2 * k)
-        if urgent != FALSE:
-            cons.append(_implies(pos, negate(urgent)))
+        conds = self.conditions(2 * k)
+        for j, combo in enumerate(info.combos):
+            if not combo.urgent:
+                continue
+            split = info.urgent_split.get(j)
+            if split is None:
+                # Enabled at the start: no dwell (exact when the guard cannot change).
+                cons.append(_implies(pos, negate(conds[j])))
+                continue
+            rest = self.execute(j, pre, numeric_guards=False).cond
+            never = conjoin(*(self._never_on(pc, dict(split.rates), pre, d) for pc in split.pieces))
+            cons.append(_implies(pos, disjoin(negate(rest), never)))
         for q in info.queues:
             qs = pre.queues[q.key]
             if q.delayed:
@@ -1657,6 +1720,42 @@ class Unrolling:
             else:
                 cons.append(_implies(pos, _eq(qs.length, ZERO)))
         return cons
+
+    def _never_on(self, piece: Sequence[Expr], rates: Mapping[str, Fraction], pt: _Point, d: Expr) -> Expr:
+        """The conjunction ``piece`` is false at every time of ``[0, d)`` along constant rates.
+
+        Each linear atom ``v0 + s t <= 0`` holds on a half-line of time; the piece holds on
+        ``[max(entries, 0), min(exits)]``, and is false on ``[0, d)`` when that interval
+        starts at ``d`` or later, or is empty.
+        """
+        entries: list[tuple[Expr, bool]] = [(ZERO, False)]
+        exits: list[tuple[Expr, bool]] = []
+        never: list[Expr] = []
+        atoms: list[tuple[dict[str, Fraction], Fraction, bool]] = []
+        for atom in piece:
+            assert isinstance(atom, Compare)
+            lin = _linear(Binary("-", atom.left, atom.right))
+            assert lin is not None
+            coef, const = lin
+            if atom.op in ("<", "<=", "=="):
+                atoms.append((coef, const, atom.op == "<"))
+            if atom.op in (">", ">=", "=="):
+                atoms.append(({k: -v for k, v in coef.items()}, -const, atom.op == ">"))
+        for coef, const, strict in atoms:
+            v0 = self.at(_from_linear(coef, const), pt)
+            slope = sum((c * rates.get(v, Fraction(0)) for v, c in coef.items()), Fraction(0))
+            if slope == 0:
+                never.append(Compare(">=" if strict else ">", v0, ZERO))
+            elif slope < 0:
+                entries.append((_scale(1 / -slope, v0), strict))
+            else:
+                exits.append((_scale(-1 / slope, v0), strict))
+        for tau, _strict in entries[1:]:
+            never.append(Compare(">=", tau, d))
+        for lo, s1 in entries:
+            for hi, s2 in exits:
+                never.append(Compare(">=" if (s1 or s2) else ">", lo, hi))
+        return disjoin(*never)
 
     # -- whether time can pass (for deadlocks) -------------------------------------------
 
@@ -1904,11 +2003,12 @@ def _py(value: Any) -> Fraction | float | bool:
 class _Replay:
     """Replay a candidate run step by step; on success hold the confirmed states."""
 
-    def __init__(self, u: Unrolling, cand: _Candidate, target: Expr | None) -> None:
+    def __init__(self, u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr | None = None) -> None:
         self.u = u
         self.info = u.info
         self.cand = cand
         self.target = target  # None: deadlock
+        self.where = where
         self.states: list[_RState] = []
         self.dwells: list[_Iv] = []
         self.times: list[_Iv] = []
@@ -2170,8 +2270,10 @@ class _Replay:
             pending.append((mid, t2, depth + 1))
         return True
 
-    def _exact_throughout(self, expr: Expr, env: Mapping[str, Any], st: _RState, d: Fraction) -> Tri:
-        """Decide with Z3 whether ``expr`` holds on all of ``[0, d]`` for exact straight lines."""
+    def _exact_throughout(
+        self, expr: Expr, env: Mapping[str, Any], st: _RState, d: Fraction, open_end: bool = False
+    ) -> Tri:
+        """Decide with Z3 whether ``expr`` holds on all of ``[0, d]`` (or ``[0, d)``) along exact lines."""
         mapping: dict[str, Expr] = {}
         tvar = Var("#t")
         for name, v in env.items():
@@ -2188,7 +2290,7 @@ class _Replay:
             return None
         try:
             status, _ = check_formula(
-                [negate(body), Compare(">=", tvar, ZERO), Compare("<=", tvar, _c(d))],
+                [negate(body), Compare(">=", tvar, ZERO), Compare("<" if open_end else "<=", tvar, _c(d))],
                 {"#t": VarKind.REAL},
                 timeout=10.0,
             )
@@ -2233,13 +2335,9 @@ class _Replay:
             if verdict is not True:
                 how = "is violated" if verdict is False else "cannot be confirmed"
                 raise _Reject(f"invariant of {a.name}.{mode.name} {how} during the dwell")
-        if "urgency-overapprox" in info.overapprox:
-            for j, combo in enumerate(info.combos):
-                if combo.urgent:
-                    for ai, ei in combo.parts:
-                        g = info.automata[ai].edges[ei].guard
-                        if info.numeric(g) and self._holds_throughout(negate(g), env, st, p, end) is not True:
-                            raise _Reject("an urgent edge may become enabled during the dwell")
+        for j, combo in enumerate(info.combos):
+            if combo.urgent and j in info.urgent_split and not self._urgent_stays_off(st, env, j, p, end):
+                raise _Reject("an urgent edge becomes (or may become) enabled during the dwell", False)
         new = st.copy()
         for name, tf in env.items():
             if isinstance(tf, _TF):
@@ -2251,6 +2349,27 @@ class _Replay:
                 for mid in new.queues[q.key]:
                     new.notes.append((mid, "ge", p + 1))
         return new
+
+    def _urgent_stays_off(self, st: _RState, env: Mapping[str, Any], j: int, p: int, end: _TP) -> bool:
+        """Whether urgent jump ``j`` stays disabled on ``[0, end)`` of a dwell."""
+        info = self.info
+        numeric: list[Expr] = []
+        for ai, ei in info.combos[j].parts:
+            e = info.automata[ai].edges[ei]
+            if st.modes[ai] != e.source:
+                return True
+            parts = e.guard.operands if isinstance(e.guard, BoolOp) and e.guard.op == "and" else (e.guard,)
+            for part in parts:
+                if info.numeric(part):
+                    numeric.append(part)
+                elif self._truth(part, st, p) is False:
+                    return True
+        guard = conjoin(*numeric)
+        if end.t.is_point:
+            verdict = self._exact_throughout(negate(guard), env, st, end.t.lo, open_end=True)
+            if verdict is not None:
+                return verdict
+        return self._holds_throughout(negate(guard), env, st, p, end) is True
 
     def _reads_other(self, i: int, expr: Expr) -> bool:
         return any(self.info.owner.get(v, i) != i for v in free_vars(expr))
@@ -2357,6 +2476,8 @@ class _Replay:
         return result
 
     def _check_target(self, st: _RState, p: int) -> None:
+        if self.where is not None and self._truth(self.where, st, p) is not True:
+            raise _Reject("the 'where' condition is not confirmed at the end", False)
         if self.target is not None:
             t = self._truth(self.target, st, p)
             if t is not True:
@@ -2578,24 +2699,63 @@ def _describe(prop: Property) -> str:
 class _Outcome:
     trace: Trace | None
     reason: str | None
+    how: str | None = None
 
 
-def _confirm(u: Unrolling, cand: _Candidate, target: Expr | None, validate: bool) -> _Outcome:
-    """Replay a candidate; return its trace, or why it is not confirmed."""
+def _confirm(
+    u: Unrolling, cand: _Candidate, target: Expr | None, validate: bool, where: Expr | None = None
+) -> _Outcome:
+    """Replay a candidate; return its trace and how it was confirmed, or why it is not."""
     if not validate:
         if u.info.exact:
-            return _Outcome(_trust(u, cand), None)
+            return _Outcome(_trust(u, cand), None, "exact encoding, not replayed")
         return _Outcome(None, f"a candidate run from the {u.info.encoding} encoding was not validated")
-    replay = _Replay(u, cand, target)
+    replay = _Replay(u, cand, target, where)
     try:
         replay.run()
     except _Unsupported as exc:
-        return _Outcome(None, f"candidate run not confirmed: {exc}")
+        return _simulated(u, cand, target, where, str(exc))
     except _Reject as exc:
         if u.info.exact and exc.definite:
             log.warning("an exact candidate failed its replay (%s); please report this", exc)
         return _Outcome(None, f"candidate run not confirmed ({exc})")
-    return _Outcome(replay.trace(), None)
+    how = "exact replay" if u.info.exact else "replay with interval arithmetic over closed forms"
+    return _Outcome(replay.trace(), None, how)
+
+
+def _simulated(u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr | None, why: str) -> _Outcome:
+    """Fall back on the simulator's numerical replay for flows without a closed form."""
+    try:
+        from hybrid.simulate import replay
+    except ImportError:
+        return _Outcome(None, f"candidate run not confirmed: {why}")
+    trace = _trust(u, cand)
+    try:
+        answer = replay(u.network, trace)
+    except HybridError as exc:
+        return _Outcome(None, f"candidate run not confirmed: {why}; the simulator could not replay it ({exc})")
+    if not answer.feasible:
+        return _Outcome(None, f"candidate run not confirmed: {why}; the simulator rejects it ({answer.reason})")
+    last = trace.steps[-1]
+    values = dict(last.valuation)
+    values[TIME] = cand.values[cand.last][TIME]
+    modes = dict(last.mode)
+    if target is not None:
+        try:
+            from hybrid.evaluate import evaluate
+
+            def available(channel: str, receiver: str) -> bool:
+                q = u.info.queue(channel, receiver)
+                return bool(q is not None and cand.available[cand.last].get(q.key, False))
+
+            ok = evaluate(conjoin(target, where or TRUE), values, modes, available)
+        except HybridError:
+            ok = False
+        if ok is not True:
+            return _Outcome(None, f"candidate run not confirmed: {why}; its end state is not a target")
+    else:
+        return _Outcome(None, f"candidate deadlock not confirmed: {why}")
+    return _Outcome(trace, None, "numerical replay by the simulator (hybrid.simulate.replay)")
 
 
 def _remaining(deadline: float | None) -> float | None:
@@ -2642,6 +2802,7 @@ def check_property(
     semantics: str = "thesis",
     validate: bool = True,
     induction: bool = True,
+    where: Expr | None = None,
 ) -> CheckResult:
     """Decide ``prop`` on runs with at most ``bound`` jumps by bounded model checking.
 
@@ -2656,6 +2817,8 @@ def check_property(
     validate : replay every candidate run before reporting it (always needed to report
         a run found by an over-approximating encoding).
     induction : after a bounded "holds", try k-induction to make it unbounded.
+    where : look only for violations (or witnesses) in states satisfying this
+        predicate, to ask about one scenario (e.g. a deadlock with ``robot1.W``).
 
     Returns
     -------
@@ -2701,12 +2864,15 @@ def check_property(
     else:
         assert predicate is not None
         goal = predicate
+    if where is not None:
+        details.append(("where", pretty(where)))
     try:
         u = Unrolling(network, semantics=semantics, rlimit=rlimit, extra=(goal,) if goal is not None else ())
         encoding = u.info.encoding
 
         def bad(un: Unrolling, p: int) -> Expr:
-            return un.deadlock(p) if goal is None else un.at(goal, p)
+            state = un.deadlock(p) if goal is None else un.at(goal, p)
+            return state if where is None else conjoin(state, un.at(where, p))
 
         pending: str | None = None
         for k in range(depth + 1):
@@ -2727,10 +2893,11 @@ def check_property(
                     return result(Status.UNKNOWN, f"{answer.reason} at depth {k}")
                 at_end = u.ctx.value(bad(u, 2 * k))
                 cand = _read_candidate(u, 2 * k if at_end else 2 * k + 1)
-                outcome = _confirm(u, cand, goal, validate)
+                outcome = _confirm(u, cand, goal, validate, where)
                 if outcome.trace is not None:
                     u.ctx.pop()
                     details.append(("depth", k))
+                    details.append(("validation", outcome.how))
                     if prop.kind is PropertyKind.REACHABLE:
                         return result(Status.HOLDS, f"reached after {k} jumps", outcome.trace, True)
                     what = "a deadlock" if goal is None else "a violating state"

@@ -358,10 +358,14 @@ class SmtContext:
         if result == z3.unsat:
             return SmtAnswer(SmtStatus.UNSAT, None, seconds)
         reason = str(self._solver.reason_unknown())
+        timed_out = timeout is not None and seconds >= 0.9 * timeout
         if "resource" in reason or "rlimit" in reason:
             reason = f"z3 resource limit (rlimit {self._rlimit}) reached"
+        elif ("timeout" in reason or "canceled" in reason) and self._rlimit is not None and not timed_out:
+            # Z3 reports a resource limit hit during preprocessing as "canceled".
+            reason = f"z3 resource limit (rlimit {self._rlimit}) reached"
         elif "timeout" in reason or "canceled" in reason:
-            reason = "z3 time-out"
+            reason = f"z3 time-out ({timeout:g} s)" if timeout is not None else "z3 time-out"
         else:
             reason = f"z3 returned unknown: {reason}"
         return SmtAnswer(SmtStatus.UNKNOWN, reason, seconds)
