@@ -179,7 +179,6 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
         "automaton A { edge M ->",
         "automaton A { edge }",
         "automaton A { edge",
-        "automaton A { edge when x > 0 }",
     ],
     ("a flow needs a prime after the variable, as in x' = ...", _FLOW): [
         "automaton A { mode M { flow x = 1 } }",
@@ -207,9 +206,6 @@ SYNTAX_EXAMPLES: dict[tuple[str | None, str], list[str]] = {
         "const N == 1",
         "automaton A { var x: real == 1 }",
         "system { r == R() }",
-    ],
-    ("'=' is not a comparison; write '==' or '<='", _COMPARE): [
-        "automaton A { edge M -> N when x =< 1 }",
     ],
     (None, _VAR): [
         "automaton A { var x real }",
@@ -485,6 +481,10 @@ def _syntax_error(
         close = difflib.get_close_matches(str(token), keywords, n=1)
         if close:
             hint = f"did you mean '{close[0]}'?"
+    if token.type == "EQUAL" and text[pos + 1 : pos + 2] in ("<", ">") and "__LE" in _canonical(expected):
+        other = text[pos + 1] + "="
+        msg = f"'={text[pos + 1]}' is not an operator; write '{other}'"
+        return DslSyntaxError(msg, _span_at(text, filename, pos, 2), hint=_COMPARE)
     label = _rule_label(next(iter(_canonical({token.type}))), _canonical(expected)) or _match_example(error)
     if label is not None:
         custom, table_hint = label

@@ -281,3 +281,23 @@ def test_error_catalogue_is_current() -> None:
     if os.environ.get("UPDATE_GOLDEN"):
         path.write_text(text, encoding="utf-8")
     assert path.read_text(encoding="utf-8") == text
+
+
+def test_every_bad_example_gets_its_sentence() -> None:
+    """Each example of the syntax-error table is reported with its own message and hint."""
+    from lang.parser import SYNTAX_EXAMPLES
+
+    for (message, hint), examples in SYNTAX_EXAMPLES.items():
+        for example in examples:
+            with pytest.raises(DslSyntaxError) as info:
+                lang.parse(example)
+            assert info.value.hint is not None and hint in info.value.hint, example
+            if message is not None:
+                assert info.value.message.startswith(message), example
+
+
+@pytest.mark.parametrize(("text", "operator"), [("x =< 1", "<="), ("x => 1", ">=")])
+def test_reversed_comparison(text: str, operator: str) -> None:
+    """`=<` and `=>` are reported as the operator they stand for."""
+    with pytest.raises(DslSyntaxError, match=f"write '{operator}'"):
+        lang.parse(f"automaton A {{ var x: real initial mode M {{}} edge M -> M when {text} }}")
