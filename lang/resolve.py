@@ -295,7 +295,7 @@ class _Resolver:
                 msg = f"unknown parameter '{name}': the model has no constant of that name"
                 hint = f"the model's constants are: {known}"
                 close = self.suggest(name, declared)
-                raise ParameterError(msg, None, hint=f"{close} {hint}" if close else hint)
+                raise ParameterError(msg, None, hint=f"{close}; {hint}" if close else hint)
         for const in consts:
             if const.name in self.constants:
                 msg = f"constant '{const.name}' is declared twice"
@@ -305,12 +305,12 @@ class _Resolver:
             expr, _ = self.expr(const.value, scope)
             value = self.constant_value(expr, const.value, f"constant '{const.name}'")
             if const.name in params:
-                value = self.override(const.name, params[const.name], value)
+                value = self.override(const.name, params[const.name], value, const.name_span)
             self.constants[const.name] = value
             self.constant_names[const.name] = _ValueBinding(value, "constant")
             self.constant_spans[const.name] = const.name_span
 
-    def override(self, name: str, raw: ParamValue, declared: Value) -> Value:
+    def override(self, name: str, raw: ParamValue, declared: Value, span: Span) -> Value:
         value: Value | None
         if isinstance(raw, bool):
             value = raw
@@ -326,7 +326,8 @@ class _Resolver:
         if isinstance(value, bool) != isinstance(declared, bool):
             want = "true or false" if isinstance(declared, bool) else "a number"
             msg = f"bad value {raw!r} for parameter '{name}': it must be {want}"
-            raise ParameterError(msg, None, hint=f"'{name}' is declared as {_format_value(declared)}")
+            hint = f"'{name}' is declared at {self.line_of(span)} as {_format_value(declared)}"
+            raise ParameterError(msg, None, hint=hint)
         return value
 
     def constant_value(self, expr: Expr, source: s.Expr, what: str) -> Value:

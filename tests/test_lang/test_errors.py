@@ -21,9 +21,14 @@ CASES = sorted(GOLDEN.glob("*.ha"))
 
 
 def _diagnostic(path: Path) -> tuple[DslError, str]:
+    """Parse a golden case; a first line `// params: K=V ...` gives parameter overrides."""
     text = path.read_text(encoding="utf-8")
+    params: dict[str, str] = {}
+    first = text.split("\n", 1)[0]
+    if first.startswith("// params:"):
+        params = dict(item.split("=", 1) for item in first.removeprefix("// params:").split())
     with pytest.raises(DslError) as info:
-        lang.parse(text, path.name)
+        lang.parse(text, path.name, params=params)
     return info.value, render_error(info.value, text)
 
 
@@ -44,6 +49,9 @@ def test_golden_diagnostic(path: Path) -> None:
     if os.environ.get("UPDATE_GOLDEN"):
         expected_path.write_text(rendered + "\n", encoding="utf-8")
     assert rendered == expected_path.read_text(encoding="utf-8").rstrip("\n")
+    if isinstance(error, ParameterError):  # a mistake on the command line, not in the file
+        assert rendered.startswith("error: ")
+        return
     assert error.span is not None, "every diagnostic points at the text"
     assert rendered.startswith(f"{path.name}:{error.span.line}:{error.span.col}: error: ")
 
@@ -160,6 +168,17 @@ CATALOGUE: list[tuple[str, str, list[tuple[str, str]]]] = [
             ("syntax_bad_expect", "`expect` takes `holds`, `violated` or `unknown`."),
             ("prime_outside_flow", "`x'` only exists on the left of a flow."),
             ("nesting_too_deep", "Brackets or operators nested more than 100 deep."),
+        ],
+    ),
+    (
+        "Parameter errors",
+        "ParameterError: a `--param NAME=VALUE` override (or `params=` in the API) names no constant "
+        "or gives a value that is not a literal of the constant's kind. The golden files give the "
+        "overrides on their first line.",
+        [
+            ("parameter_unknown", "The override names a constant the model does not declare."),
+            ("parameter_bad_value", "The value is not a number or bool literal; it is never evaluated."),
+            ("parameter_wrong_kind", "A number for a bool constant, or the other way round."),
         ],
     ),
     (

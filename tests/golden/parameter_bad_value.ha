@@ -1,0 +1,3 @@
+// params: N=2*4
+const N = 4
+automaton A { initial mode M {} }

@@ -1,0 +1,3 @@
+// params: verbose=1
+const verbose = false
+automaton A { initial mode M {} }
