@@ -237,7 +237,7 @@ def test_box_transport_modes_and_messages(box):
 
 
 def test_box_transport_scripted_loss_goes_through_lost_and_back(box):
-    """With robot 1's box estimate drifting at 0.55 the run visits L, returns to A and W, and stops."""
+    """With robot 1's box estimate drifting at 0.55 the run visits L, regroups through A and W, and carries on."""
     run = simulate(box, 8.0, rates={"robot1.xb": 0.55})
     seq = run.mode_sequence
     assert ("L", "T") in seq
@@ -249,8 +249,10 @@ def test_box_transport_scripted_loss_goes_through_lost_and_back(box):
     assert lost.time == pytest.approx(math.log(90) + 1.0, rel=1e-9)
     labels = [e.label for e in run.events if e.label]
     assert "lost1" in labels
-    # the model never resets LostBox: robot 2's Transport invariant is false at the second start
-    assert run.stop_reason == "deadlock" and "robot2 in T" in run.reason
+    # the regroup clears the flags, so the second transport starts afresh and is lost 1 s later
+    losses = [e.time for e in run.events if e.edges == (("robot1", "T", "L"),)]
+    assert losses[1] == pytest.approx(losses[0] + 1.0, rel=1e-9)
+    assert run.stop_reason == "until"
 
 
 def test_delayed_delivery_fixed_delay(box):
