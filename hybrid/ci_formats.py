@@ -38,6 +38,8 @@ __all__ = [
     "github",
     "junit",
     "limit_annotations",
+    "model_error_github",
+    "model_error_junit",
     "outcome",
     "step_summary",
     "summary_line",
@@ -360,3 +362,31 @@ def step_summary(results: Sequence[CheckResult], source: str) -> str:
                 "</details>",
             ]
     return "\n".join(lines) + "\n\n"
+
+
+# --- A model that does not load ------------------------------------------------------
+
+
+def model_error_junit(source: str, diagnostic: str) -> str:
+    """Return a JUnit report with one failing testcase ``model`` carrying the diagnostic."""
+    total = {"tests": "1", "failures": "1", "errors": "0", "skipped": "0", "time": "0"}
+    root = ET.Element("testsuites", {"name": "hybrid check", **total})
+    suite = ET.SubElement(root, "testsuite", {"name": source, **total})
+    case = ET.SubElement(suite, "testcase", {"classname": _classname(source), "name": "model", "file": source})
+    first = diagnostic.splitlines()[0] if diagnostic else "the model does not load"
+    failure = ET.SubElement(case, "failure", {"message": _xml_text(first), "type": "model-error"})
+    failure.text = _xml_text(diagnostic)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def model_error_github(
+    source: str, diagnostic: str, line: int | None, col: int | None, environ: Mapping[str, str] | None = None
+) -> str:
+    """Return one ``::error`` annotation at the position of a model error."""
+    env = os.environ if environ is None else environ
+    fields = [f"file={escape_property(_annotation_path(source, env))}", f"line={line or 1}"]
+    if col is not None:
+        fields.append(f"col={col}")
+    fields.append(f"title={escape_property('hybrid: the model does not load')}")
+    return f"::error {','.join(fields)}::{escape_data(_cut(diagnostic))}"

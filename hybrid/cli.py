@@ -57,7 +57,8 @@ def _parse_params(values: Sequence[str]) -> dict[str, str]:
     return params
 
 
-def _load(path: str, params: Sequence[str]) -> Network:
+def _load(path: str, params: Sequence[str], fmt: str = "text") -> Network:
+    """Load a model; on a model error print the diagnostic (and, for CI formats, a report) and stop."""
     import lang
 
     overrides = _parse_params(params)
@@ -72,7 +73,17 @@ def _load(path: str, params: Sequence[str]) -> Network:
         click.echo(render_error(error, text), err=True)
         raise _Exit(EXIT_USAGE) from None
     except (DslError, HybridError) as error:
-        click.echo(render_error(error, text), err=True)
+        diagnostic = render_error(error, text)
+        click.echo(diagnostic, err=True)
+        if fmt in ("junit", "github"):
+            from hybrid import ci_formats
+
+            if fmt == "junit":
+                click.echo(ci_formats.model_error_junit(path, diagnostic), nl=False)
+            else:
+                span = error.span
+                line, col = (span.line, span.col) if span is not None else (None, None)
+                click.echo(ci_formats.model_error_github(path, diagnostic, line, col))
         raise _Exit(EXIT_MODEL_ERROR) from None
 
 
@@ -179,7 +190,7 @@ def check_command(file: str, params: tuple[str, ...], fmt: str, method: str, bou
                   max_states: int | None, symmetry: str, order: str, names: tuple[str, ...],
                   trace_out: str | None, out: str | None, quiet: bool) -> None:
     """Check every property declared in FILE, plus deadlock freedom of the mode graph."""
-    network = _load(file, params)
+    network = _load(file, params, fmt)
     if delivery is not None:
         network = network.with_delivery(Delivery(delivery))
     options = CheckOptions(method=method, bound=bound, timeout=timeout, rlimit=rlimit, semantics=semantics,

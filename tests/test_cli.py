@@ -102,3 +102,19 @@ def test_check_box_transport_reports_the_ll_sink(capsys: pytest.CaptureFixture[s
     assert result["status"] == "violated" and result["method"] == "mode-graph" and result["expect"] == "violated"
     assert result["trace"]["kind"] == "mode-path"
     assert result["trace"]["steps"][-1]["mode"] == {"robot1": "L", "robot2": "L"}
+
+
+@pytest.mark.parametrize("fmt", ["junit", "github"])
+def test_a_model_error_is_reported_in_ci_formats(capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str) -> None:
+    """With --format junit|github a model that does not load still gives a CI report at its position; exit 3."""
+    import xml.etree.ElementTree as ET
+
+    bad = tmp_path / "bad.ha"
+    bad.write_text("automaton A {\n  initial mode p {}\n  edge p -> -> q\n}\n")
+    code, out, err = run(capsys, "check", str(bad), "--format", fmt)
+    assert code == 3 and f"{bad}:3:" in err
+    if fmt == "junit":
+        failure = ET.fromstring(out).find("./testsuite/testcase/failure")
+        assert failure is not None and failure.get("type") == "model-error" and ":3:" in (failure.text or "")
+    else:
+        assert out.startswith("::error file=") and ",line=3," in out
