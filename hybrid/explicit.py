@@ -96,6 +96,8 @@ SCC_EDGE_LIMIT = 2_000_000
 CHUNK_SUCCESSORS = 4_000_000
 #: Joint edges one label may give before lowering refuses.
 MAX_COMBINATIONS = 100_000
+#: Seconds between two progress reports.
+PROGRESS_INTERVAL = 1.0
 
 _U64 = np.uint64
 _I64 = np.int64
@@ -956,42 +958,99 @@ def _const_int(expr: Expr) -> int | None:
     return None
 
 
-def _fixed_conjuncts(guard: Expr, fields: Mapping[str, Field]) -> tuple[dict[str, int], list[Expr]] | None:
-    """Split a guard into ``field == constant`` tests and the rest (``None``: contradictory)."""
+_FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
+
+
+def _field_test(p: Expr, fields: Mapping[str, Field]) -> tuple[str, str, int] | None:
+    """Recognise ``field OP constant`` (either side), ``b`` and ``not b`` for a bool field."""
+    if isinstance(p, Compare):
+        if isinstance(p.left, Var) and p.left.name in fields and _const_int(p.right) is not None:
+            return p.left.name, p.op, _const_int(p.right)  # type: ignore[return-value]
+        if isinstance(p.right, Var) and p.right.name in fields and _const_int(p.left) is not None:
+            return p.right.name, _FLIP[p.op], _const_int(p.left)  # type: ignore[return-value]
+        return None
+    if isinstance(p, Var) and p.name in fields and fields[p.name].boolean:
+        return p.name, "==", 1
+    if isinstance(p, Unary) and p.op == "not" and isinstance(p.operand, Var):
+        if p.operand.name in fields and fields[p.operand.name].boolean:
+            return p.operand.name, "==", 0
+    return None
+
+
+Split = tuple[dict[str, int], list[tuple[Field, str, int]], list[Expr]]
+
+
+def _split_guard(guard: Expr, fields: Mapping[str, Field]) -> Split | None:
+    """Split a guard into ``field == c`` tests, other single-field comparisons, and the rest.
+
+    Comparisons are returned on raw (offset) values; ``None`` means contradictory.
+    """
     parts = guard.operands if isinstance(guard, BoolOp) and guard.op == "and" else (guard,)
     fixed: dict[str, int] = {}
+    ranges: list[tuple[Field, str, int]] = []
     rest: list[Expr] = []
     for p in parts:
-        name, value = None, None
-        if isinstance(p, Compare) and p.op == "==":
-            if isinstance(p.left, Var) and _const_int(p.right) is not None:
-                name, value = p.left.name, _const_int(p.right)
-            elif isinstance(p.right, Var) and _const_int(p.left) is not None:
-                name, value = p.right.name, _const_int(p.left)
-        elif isinstance(p, Var) and p.name in fields and fields[p.name].boolean:
-            name, value = p.name, 1
-        elif isinstance(p, Unary) and p.op == "not" and isinstance(p.operand, Var):
-            if p.operand.name in fields and fields[p.operand.name].boolean:
-                name, value = p.operand.name, 0
-        if name is not None and value is not None and name in fields:
-            f = fields[name]
+        test = _field_test(p, fields)
+        if test is None:
+            rest.append(p)
+            continue
+        name, op, value = test
+        f = fields[name]
+        if op == "==":
             if not f.lo <= value <= f.hi or fixed.get(name, value) != value:
                 return None
             fixed[name] = value
-        else:
-            rest.append(p)
-    return fixed, rest
+            continue
+        k = value - f.lo
+        top = f.hi - f.lo
+        if op == "<":
+            op, k = "<=", k - 1
+        elif op == ">":
+            op, k = ">=", k + 1
+        if op == ">=":
+            if k <= 0:
+                continue
+            if k > top:
+                return None
+        elif op == "<=":
+            if k >= top:
+                continue
+            if k < 0:
+                return None
+        elif op == "!=" and not 0 <= k <= top:
+            continue
+        ranges.append((f, op, k))
+    for f, op, k in ranges:
+        if f.name in fixed:
+            v = fixed[f.name] - f.lo
+            if not {"<=": v <= k, ">=": v >= k, "!=": v != k}[op]:
+                return None
+    ranges = [r for r in ranges if r[0].name not in fixed]
+    return fixed, ranges, rest
+
+
+def _affine(name: str, expr: Expr) -> int | None:
+    """Return ``c`` when ``expr`` is ``name + c`` or ``name - c`` (``c`` an integer constant)."""
+    if isinstance(expr, Binary) and expr.op in ("+", "-") and expr.left == Var(name):
+        c = _const_int(expr.right)
+        if c is not None and not isinstance(expr.right.value, bool):  # type: ignore[union-attr]
+            return c if expr.op == "+" else -c
+    return None
 
 
 class CompiledTransition:
-    """A command compiled for whole frontiers: mask test, residual guard, and effect."""
+    """A command compiled for whole frontiers: packed tests, residual guard, and effect.
+
+    The effect is one of: ``delta`` (add a constant to the packed words: fields whose old
+    value the tests fix, and ``f := f + c`` updates, whose bounds become tests), ``set``
+    (clear and set constant fields, then add the delta), or ``general`` (compute the new
+    field values with compiled closures, check their domains and pack them).
+    """
 
     __slots__ = (
         "index",
         "source",
-        "mask",
-        "pattern",
-        "mask_words",
+        "tests",
         "guard",
         "kind",
         "delta",
@@ -1007,69 +1066,100 @@ class CompiledTransition:
         fields = compiler.fields
         self.index = index
         self.source = t
-        split = _fixed_conjuncts(t.guard, fields)
+        split = _split_guard(t.guard, fields)
         if split is None:
             raise ValueError("contradictory")
-        fixed, rest = split
+        fixed, ranges, rest = split
         consts = {n: Const(bool(v)) if fields[n].boolean else Const(v) for n, v in fixed.items()}
         rest_expr = fold(substitute(conjoin(*rest), consts)) if consts else fold(conjoin(*rest))
         if rest_expr == FALSE:
             raise ValueError("contradictory")
         words = system.words
-        mask_vals = [0] * words
-        for n in fixed:
-            f = fields[n]
-            mask_vals[f.word] |= f.mask
-        self.mask = np.array(mask_vals, dtype=_U64)
-        self.pattern = _pack_const(fields, fixed, words)
-        self.mask_words = [w for w in range(words) if mask_vals[w]]
-        self.guard = None if rest_expr == TRUE else compiler.compile(rest_expr)
         updates = [(n, fold(substitute(v, consts)) if consts else v) for n, v in t.updates]
-        const_updates = {n: _const_int(v) for n, v in updates}
-        self.nonzero = True
-        if updates and all(c is not None for c in const_updates.values()):
-            for n, c in const_updates.items():
+        const_updates: dict[str, int] = {}
+        affine: dict[str, int] = {}
+        general: list[tuple[str, Expr]] = []
+        for n, v in updates:
+            c = _const_int(v)
+            if c is not None:
                 f = fields[n]
-                if not f.lo <= c <= f.hi:  # type: ignore[operator]
+                if not f.lo <= c <= f.hi:
                     raise ValueError("out of domain")
-            if all(n in fixed for n in const_updates):
-                delta = [0] * words
-                for n, c in const_updates.items():
-                    f = fields[n]
-                    delta[f.word] += (c - fixed[n]) << f.offset  # type: ignore[operator]
-                self.kind = "delta"
-                self.delta = np.array([d % (1 << 64) for d in delta], dtype=_U64)
-                self.nonzero = any(delta)
-            else:
-                self.kind = "set"
-                clear = [0] * words
-                for n in const_updates:
-                    clear[fields[n].word] |= fields[n].mask
-                self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
-                self.setbits = _pack_const(fields, const_updates, words)  # type: ignore[arg-type]
-        elif not updates:
-            self.kind = "delta"
-            self.delta = np.zeros(words, dtype=_U64)
-            self.nonzero = False
-        else:
+                const_updates[n] = c
+                continue
+            a = _affine(n, v)
+            if a is not None and not fields[n].boolean:
+                affine[n] = a
+                continue
+            general.append((n, v))
+        if general:
+            # keep it simple: compute every updated field in the general path
+            general = updates
+            const_updates, affine = {}, {}
+        for n, a in affine.items():
+            f = fields[n]
+            top = f.hi - f.lo
+            if a > 0:
+                ranges.append((f, "<=", top - a))
+            elif a < 0:
+                ranges.append((f, ">=", -a))
+        # packed tests: (word, mask, op, value); equality tests merged per word
+        eq_mask = [0] * words
+        eq_pat = [0] * words
+        for n, v in fixed.items():
+            f = fields[n]
+            eq_mask[f.word] |= f.mask
+            eq_pat[f.word] |= (v - f.lo) << f.offset
+        tests: list[tuple[int, Any, Any, Any]] = []
+        for w in range(words):
+            if eq_mask[w]:
+                tests.append((w, _U64(eq_mask[w]), np.equal, _U64(eq_pat[w])))
+        ops = {"<=": np.less_equal, ">=": np.greater_equal, "!=": np.not_equal}
+        for f, op, k in ranges:
+            if f.width:
+                tests.append((f.word, _U64(f.mask), ops[op], _U64(k << f.offset)))
+            elif not {"<=": 0 <= k, ">=": 0 >= k, "!=": k != 0}[op]:
+                raise ValueError("contradictory")
+        self.tests = tests
+        self.guard = None if rest_expr == TRUE else compiler.compile(rest_expr)
+        delta = [0] * words
+        for n, c in const_updates.items():
+            if n in fixed:
+                f = fields[n]
+                delta[f.word] += (c - fixed[n]) << f.offset
+        for n, a in affine.items():
+            f = fields[n]
+            delta[f.word] += a << f.offset
+        self.delta = np.array([d % (1 << 64) for d in delta], dtype=_U64)
+        self.nonzero = any(d % (1 << 64) for d in delta)
+        loose = {n: c for n, c in const_updates.items() if n not in fixed}
+        if general:
             self.kind = "general"
             clear = [0] * words
             self.updates = []
-            for n, v in updates:
+            for n, v in general:
                 f = fields[n]
                 clear[f.word] |= f.mask
                 self.updates.append((f, compiler.compile(v, numeric=not f.boolean)))
             self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
+        elif loose:
+            self.kind = "set"
+            clear = [0] * words
+            for n in loose:
+                clear[fields[n].word] |= fields[n].mask
+            self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
+            self.setbits = _pack_const(fields, loose, words)
+        else:
+            self.kind = "delta"
         self.weight = compiler.compile(t.weight, numeric=True) if t.weight is not None else None
         self.moves = compiler.compile(t.moves) if t.moves is not None else None
 
     def fire(self, rows: np.ndarray, fields: Mapping[str, Field]) -> tuple[np.ndarray, np.ndarray, Columns | None]:
         """Return the indices of ``rows`` where the command is enabled and their successors."""
-        if self.mask_words:
+        if self.tests:
             sel = None
-            for w in self.mask_words:
-                col = rows[:, w]
-                hit = (col & self.mask[w]) == self.pattern[w]
+            for w, mask, op, value in self.tests:
+                hit = op(rows[:, w] & mask, value)
                 sel = hit if sel is None else (sel & hit)
             idx = np.flatnonzero(sel)
         else:
@@ -1090,7 +1180,8 @@ class CompiledTransition:
         if self.kind == "delta":
             return idx, sub + self.delta if self.nonzero else sub, cols
         if self.kind == "set":
-            return idx, (sub & self.clear) | self.setbits, cols
+            out = (sub & self.clear) | self.setbits
+            return idx, out + self.delta if self.nonzero else out, cols
         if cols is None:
             cols = Columns(sub, fields)
         out = sub & self.clear
@@ -1174,7 +1265,7 @@ class Visited:
 
     @property
     def nbytes(self) -> int:
-        return sum(r.nbytes for r in self.runs)
+        return 8 * self.words * self.size
 
 
 @dataclass(frozen=True, slots=True)
@@ -1293,6 +1384,7 @@ class Search:
         self.deadlock_positions: list[tuple[int, np.ndarray]] = []
         self.seconds = 0.0
         self.peak_bytes = 0
+        self.batch_bytes = 0
         self.truncated_depth = False
 
     # -- the main loop ---------------------------------------------------------------
@@ -1373,7 +1465,7 @@ class Search:
             if deadline is not None and now > deadline:
                 self.complete, self.reason = False, "timeout"
                 break
-            if self.progress is not None and now - last_report >= 1.0:
+            if self.progress is not None and now - last_report >= PROGRESS_INTERVAL:
                 last_report = now
                 frontier = sum(h - lo for _, lo, h in pending[head:]) if self.order == "bfs" else sum(
                     h - lo for _, lo, h in pending
@@ -1410,8 +1502,8 @@ class Search:
             hit = np.flatnonzero(self.goal(Columns(rows, self.fields)))
             if hit.size:
                 self.goal_hit = _Hit(index, int(hit[0]))
-        used = self.visited.nbytes + sum(bt.rows.nbytes for bt in self.batches)
-        self.peak_bytes = max(self.peak_bytes, used)
+        self.batch_bytes += rows.nbytes
+        self.peak_bytes = max(self.peak_bytes, self.visited.nbytes + self.batch_bytes)
         return index
 
     def _expand(self, b: int, lo: int, rows: np.ndarray) -> tuple[np.ndarray, int]:
@@ -1514,14 +1606,16 @@ class Search:
         return np.concatenate(parts) if parts else np.zeros((0, self.system.words), dtype=_U64)
 
     def _predecessor(self, parents: np.ndarray, target: np.ndarray) -> tuple[int, int] | None:
-        words = self.system.words
         for ct in self.transitions:
-            if ct.kind == "delta" and self.canon is None and words == 1 and ct.guard is None:
-                pred = (target - ct.delta).reshape(1, -1)
-                if ((pred[0, 0] & ct.mask[0]) != ct.pattern[0]) if ct.mask_words else False:
+            if ct.kind == "delta" and self.canon is None and ct.guard is None:
+                pred = (target - ct.delta).reshape(1, -1) if ct.nonzero else target.reshape(1, -1)
+                idx, succ, _ = ct.fire(pred, self.fields)
+                if idx.size == 0 or not np.array_equal(succ[0], target):
                     continue
-                pos = int(np.searchsorted(parents[:, 0], pred[0, 0]))
-                if pos < parents.shape[0] and parents[pos, 0] == pred[0, 0]:
+                keys = parents.reshape(-1) if self.system.words == 1 else _as_void(parents)
+                key = pred.reshape(-1) if self.system.words == 1 else _as_void(pred)
+                pos = int(np.searchsorted(keys, key)[0])
+                if pos < parents.shape[0] and np.array_equal(parents[pos], pred[0]):
                     return pos, ct.index
                 continue
             idx, succ, _ = ct.fire(parents, self.fields)
@@ -1791,6 +1885,7 @@ class View:
 
     canon: Callable[[np.ndarray], np.ndarray] | None = None
     weighted = False
+    why_not = ""
 
     def lower_predicate(self, expr: Expr) -> Expr:
         """Return ``expr`` (model names) over the system's fields."""
@@ -1934,15 +2029,16 @@ def _prepare(
             "the network has continuous variables (or reads time); only its mode graph can be "
             "explored explicitly: use mode_only=True (or check with bmc)"
         )
+    why = "symmetry off"
     if symmetry != "off":
         from hybrid import symmetry as sym
 
-        view = sym.reduced_view(network, mode_only, predicates, symmetry)
-        if view is not None:
-            return view
+        reduced, why = sym.reduced_view(network, mode_only, predicates, symmetry)
+        if reduced is not None:
+            return reduced
     lowering = Lowering(network, mode_only)
-    system = lowering.system()
-    view = View(network, lowering, system)
+    view = View(network, lowering, lowering.system())
+    view.why_not = why
     return view
 
 

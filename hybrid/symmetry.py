@@ -1,20 +1,1136 @@
-"""Symmetry reduction (work in progress)."""
+"""Find interchangeable robots and explore the quotient of the state space by permuting them.
+
+Detection. Instances are candidates when they come from one template and are the same
+automaton once their own variables are renamed and the names they use (labels,
+channels, other instances' variables) are abstracted into *slots*, read in a fixed
+traversal order. Across the candidates each slot is either *shared* (the same name for
+all: an all-party label, a broadcast channel) or a *family* (a different name for each:
+``ready[i]``, ``c[i]``). A slot that is neither, or a constant that differs (the index
+used in an expression, a start position), splits the candidates and the largest part is
+kept: this is how "robot 1 is the leader" reduces the symmetric subset. The permutation
+group of the members then acts on the network by renaming members, their variables and
+the family names together; the group is accepted when the rest of the network (other
+automata, channels, the property checked) is invariant under a transposition and an
+N-cycle, which generate it. Joint jumps whose participants exchange messages in the
+same jump depend on instance order and are refused.
+
+Quotients. With members that have no local data beyond their mode (always so on the mode
+graph), a state is a *counter* per template mode: ``count[m]`` robots are in ``m``.
+Private edges become "one robot in ``m`` moves", all-party labels a redistribution of the
+counts. Otherwise states stay concrete but each is *canonicalised* by sorting the
+members' blocks of local state (mode, variables, queues they own): sorted local states.
+Both quotients are bisimilar to the full system for symmetric properties, so verdicts,
+sinks and deadlocks are preserved; the concrete count of a quotient state is a
+multinomial coefficient, computed exactly with Python integers. Traces of the quotient
+are turned into concrete traces of named robots and replayed with the exact interpreter.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import logging
+import math
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from typing import Any
 
-__all__ = ["SymmetryInfo", "reduced_view"]
+import numpy as np
+
+from hybrid.errors import AnalysisError
+from hybrid.explicit import (
+    Builder,
+    Columns,
+    ConcreteState,
+    Lowering,
+    Search,
+    System,
+    Transition,
+    View,
+    decode_state,
+    fold,
+    length_field,
+    mode_field,
+    replay,
+)
+from hybrid.expr import (
+    FALSE,
+    TRUE,
+    Available,
+    Binary,
+    BoolOp,
+    Call,
+    Compare,
+    Const,
+    Expr,
+    InMode,
+    Ite,
+    Unary,
+    Var,
+    conjoin,
+    disjoin,
+    iter_nodes,
+    negate,
+)
+from hybrid.model import Assign, Automaton, Channel, Edge, Flow, Mode, Network, Receive, Send
+
+__all__ = [
+    "SymmetryGroup",
+    "SymmetryInfo",
+    "find_groups",
+    "multinomial",
+    "reduced_view",
+]
+
+log = logging.getLogger(__name__)
+
+_U64 = np.uint64
+
+
+@dataclass(frozen=True, slots=True)
+class SymmetryGroup:
+    """Interchangeable instances of one template, and the names that move with them.
+
+    ``families`` are the per-member names (labels, channels, other instances' variables),
+    each a tuple indexed like ``members``.
+    """
+
+    template: str | None
+    members: tuple[str, ...]
+    families: tuple[tuple[str, ...], ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
 class SymmetryInfo:
-    """Which reduction an exploration used, and why."""
+    """Which reduction an exploration used (``"none"``, ``"counter"``, ``"sorted-local"``) and why."""
 
     reduction: str
     reason: str
     groups: tuple[tuple[str, ...], ...] = ()
 
 
-def reduced_view(network, mode_only, predicates, symmetry):  # type: ignore[no-untyped-def]
+# --------------------------------------------------------------------------------------
+# Detection
+# --------------------------------------------------------------------------------------
+
+
+def _tagged(value: Any) -> Any:
+    return (type(value).__name__, value)
+
+
+def skeleton(automaton: Automaton) -> tuple[Any, list[str]]:
+    """Return the automaton with names abstracted, and the names in traversal order."""
+    prefix = automaton.name + "."
+    slots: list[str] = []
+
+    def name(n: str) -> str:
+        slots.append(n)
+        return "$"
+
+    def var(n: str) -> Any:
+        if n.startswith(prefix):
+            return ("own", n[len(prefix) :])
+        return ("var", name(n))
+
+    def ex(e: Expr | None) -> Any:
+        if e is None:
+            return None
+        if isinstance(e, Const):
+            return ("c", _tagged(e.value))
+        if isinstance(e, Var):
+            return var(e.name)
+        if isinstance(e, Unary):
+            return ("u", e.op, ex(e.operand))
+        if isinstance(e, (Binary, Compare)):
+            return (type(e).__name__, e.op, ex(e.left), ex(e.right))
+        if isinstance(e, BoolOp):
+            return ("b", e.op, tuple(ex(o) for o in e.operands))
+        if isinstance(e, Ite):
+            return ("ite", ex(e.cond), ex(e.then), ex(e.orelse))
+        if isinstance(e, Call):
+            return ("call", e.func, tuple(ex(a) for a in e.args))
+        if isinstance(e, Available):
+            return ("avail", name(e.channel), "self" if e.receiver == automaton.name else name(e.receiver))
+        if isinstance(e, InMode):
+            return ("in", "self" if e.automaton == automaton.name else name(e.automaton), e.mode)
+        raise AnalysisError(f"not an expression: {e!r}")
+
+    def act(a: Assign | Send | Receive) -> Any:
+        if isinstance(a, Assign):
+            return ("assign", var(a.variable), ex(a.value))
+        if isinstance(a, Send):
+            return ("send", name(a.channel), ex(a.value))
+        return ("receive", name(a.channel), var(a.variable))
+
+    variables = tuple(
+        (var(v.name), v.kind, _tagged(v.initial_low), _tagged(v.initial_high), v.lower, v.upper)
+        for v in automaton.variables
+    )
+    modes = tuple(
+        (m.name, tuple((var(f.variable), ex(f.rate), ex(f.rate_max)) for f in m.flows), ex(m.invariant), m.urgent)
+        for m in automaton.modes
+    )
+    edges = tuple(
+        (
+            e.source,
+            e.target,
+            ex(e.guard),
+            tuple(act(a) for a in e.actions),
+            name(e.label) if e.label is not None else None,
+            e.urgent,
+        )
+        for e in automaton.edges
+    )
+    return (automaton.initial, variables, modes, edges), slots
+
+
+class RenameConflict(Exception):
+    """The per-instance names do not move consistently under a permutation."""
+
+
+class Renamer:
+    """Rename a network under a permutation of each group's member positions.
+
+    Raises ``RenameConflict`` when a name would have two images (e.g. a ring of
+    channels, which only a rotation preserves).
+    """
+
+    def __init__(self, groups: Sequence[SymmetryGroup], perms: Sequence[Sequence[int]]) -> None:
+        self.names: dict[str, str] = {}
+        self.instances: dict[str, str] = {}
+        for g, perm in zip(groups, perms):
+            for i, m in enumerate(g.members):
+                self.instances[m] = g.members[perm[i]]
+            for fam in g.families:
+                for i, n in enumerate(fam):
+                    image = fam[perm[i]]
+                    if self.names.setdefault(n, image) != image:
+                        raise RenameConflict(n)
+
+    def name(self, n: str) -> str:
+        got = self.names.get(n)
+        if got is not None:
+            return got
+        got = self.instances.get(n)
+        if got is not None:
+            return got
+        head, dot, rest = n.partition(".")
+        if dot and head in self.instances:
+            return f"{self.instances[head]}.{rest}"
+        return n
+
+    def expr(self, e: Expr) -> Expr:
+        if isinstance(e, Const):
+            return e
+        if isinstance(e, Var):
+            return Var(self.name(e.name), e.span)
+        if isinstance(e, Unary):
+            return Unary(e.op, self.expr(e.operand), e.span)
+        if isinstance(e, Binary):
+            return Binary(e.op, self.expr(e.left), self.expr(e.right), e.span)
+        if isinstance(e, Compare):
+            return Compare(e.op, self.expr(e.left), self.expr(e.right), e.span)
+        if isinstance(e, BoolOp):
+            return BoolOp(e.op, tuple(self.expr(o) for o in e.operands), e.span)
+        if isinstance(e, Ite):
+            return Ite(self.expr(e.cond), self.expr(e.then), self.expr(e.orelse), e.span)
+        if isinstance(e, Call):
+            return Call(e.func, tuple(self.expr(a) for a in e.args), e.span)
+        if isinstance(e, Available):
+            return Available(self.name(e.channel), self.name(e.receiver), e.span)
+        if isinstance(e, InMode):
+            return InMode(self.name(e.automaton), e.mode, e.span)
+        raise AnalysisError(f"not an expression: {e!r}")
+
+    def action(self, a: Assign | Send | Receive) -> Assign | Send | Receive:
+        if isinstance(a, Assign):
+            return Assign(self.name(a.variable), self.expr(a.value), a.span)
+        if isinstance(a, Send):
+            return Send(self.name(a.channel), self.expr(a.value), a.span)
+        return Receive(self.name(a.channel), self.name(a.variable), a.span)
+
+    def edge(self, e: Edge) -> Edge:
+        return replace(
+            e,
+            guard=self.expr(e.guard),
+            actions=tuple(self.action(a) for a in e.actions),
+            label=self.name(e.label) if e.label is not None else None,
+        )
+
+    def automaton(self, a: Automaton) -> Automaton:
+        modes = tuple(
+            replace(
+                m,
+                flows=tuple(
+                    Flow(self.name(f.variable), self.expr(f.rate), self.expr(f.rate_max) if f.rate_max else None)
+                    for f in m.flows
+                ),
+                invariant=self.expr(m.invariant),
+            )
+            for m in a.modes
+        )
+        variables = tuple(replace(v, name=self.name(v.name)) for v in a.variables)
+        return replace(a, name=self.name(a.name), variables=variables, modes=modes,
+                       edges=tuple(self.edge(e) for e in a.edges))
+
+    def channel(self, c: Channel) -> Channel:
+        return replace(c, name=self.name(c.name))
+
+
+def normal(e: Expr) -> Any:
+    """Return a canonical form of ``e`` up to the order of ``and``/``or`` operands and ``==`` sides."""
+    if isinstance(e, BoolOp):
+        flat: list[Expr] = []
+        for o in e.operands:
+            flat.extend(o.operands if isinstance(o, BoolOp) and o.op == e.op else (o,))
+        return ("b", e.op, tuple(sorted((normal(o) for o in flat), key=repr)))
+    if isinstance(e, Compare) and e.op in ("==", "!="):
+        return ("cmp", e.op, tuple(sorted((normal(e.left), normal(e.right)), key=repr)))
+    if isinstance(e, Unary):
+        return ("u", e.op, normal(e.operand))
+    if isinstance(e, (Binary, Compare)):
+        return (type(e).__name__, e.op, normal(e.left), normal(e.right))
+    if isinstance(e, Ite):
+        return ("ite", normal(e.cond), normal(e.then), normal(e.orelse))
+    if isinstance(e, Call):
+        return ("call", e.func, tuple(normal(a) for a in e.args))
+    return e
+
+
+def _same_automaton(a: Automaton, b: Automaton) -> bool:
+    if a.name != b.name or a.initial != b.initial or set(a.variables) != set(b.variables):
+        return False
+    ma = {m.name: (frozenset(m.flows), normal(m.invariant), m.urgent) for m in a.modes}
+    mb = {m.name: (frozenset(m.flows), normal(m.invariant), m.urgent) for m in b.modes}
+    return ma == mb and Counter(a.edges) == Counter(b.edges)
+
+
+def _queues_touched(network: Network, receivers: dict[str, tuple[str, ...]], inst: str, edge: Edge) -> set[tuple[str, str]]:
+    channels = {c.name: c for c in network.channels}
+    out: set[tuple[str, str]] = set()
+    for a in edge.actions:
+        if isinstance(a, Send):
+            for r in receivers.get(a.channel, ()):
+                if not (channels[a.channel].broadcast and r == inst):
+                    out.add((a.channel, r))
+        elif isinstance(a, Receive):
+            out.add((a.channel, inst))
+    return out
+
+
+def find_groups(
+    network: Network,
+    predicates: Iterable[Expr] = (),
+    mode_only: bool = False,
+) -> tuple[tuple[SymmetryGroup, ...], tuple[str, ...]]:
+    """Return the groups of interchangeable instances and notes on what broke symmetry.
+
+    ``predicates`` (the property being checked) must be invariant too. On the mode graph
+    (``mode_only``) guards, actions and variables are ignored, so more instances match.
+    """
+    preds = tuple(predicates)
+    notes: list[str] = []
+    candidates: dict[tuple[Any, ...], list[tuple[Automaton, list[str]]]] = {}
+    by_template: dict[str | None, list[Automaton]] = {}
+    for a in network.automata:
+        view = _mode_skeleton_automaton(a) if mode_only else a
+        skel, slots = skeleton(view)
+        candidates.setdefault((a.template, skel), []).append((a, slots))
+        by_template.setdefault(a.template, []).append(a)
+    groups: list[SymmetryGroup] = []
+    for (template, _), items in candidates.items():
+        total = len(by_template.get(template, ()))
+        if len(items) < 2:
+            continue
+        if template is not None and len(items) < total:
+            others = [a.name for a in by_template[template] if a.name not in {x[0].name for x in items}]
+            notes.append(f"{', '.join(others[:3])}{' ...' if len(others) > 3 else ''} of template {template} "
+                         "differ from the others (a constant, an initial value or the structure)")
+        group = _align(network, items, notes)
+        if group is not None:
+            groups.append(group)
+    accepted: list[SymmetryGroup] = []
+    receivers = _receivers(network) if not mode_only else {}
+    for g in groups:
+        why = _check_invariance(network, g, groups, preds, mode_only, receivers)
+        if why is None:
+            accepted.append(g)
+        else:
+            notes.append(why)
+    if not accepted and not groups and not notes:
+        notes.append("no two instances are copies of one template")
+    return tuple(accepted), tuple(notes)
+
+
+def _mode_skeleton_automaton(a: Automaton) -> Automaton:
+    """Return ``a`` without variables, guards, invariants and actions (the mode graph's view)."""
+    modes = tuple(Mode(m.name, urgent=m.urgent) for m in a.modes)
+    edges = tuple(Edge(e.source, e.target, label=e.label) for e in a.edges)
+    return Automaton(a.name, (), modes, edges, a.initial, a.template, a.arguments)
+
+
+def _receivers(network: Network) -> dict[str, tuple[str, ...]]:
+    from hybrid.explicit import _receivers as receivers
+
+    return receivers(network)
+
+
+def _align(
+    network: Network, items: list[tuple[Automaton, list[str]]], notes: list[str]
+) -> SymmetryGroup | None:
+    """Classify slots as shared or family, splitting off members that break the pattern."""
+    members = list(items)
+    while len(members) >= 2:
+        n = len(members)
+        width = len(members[0][1])
+        vectors = [tuple(m[1][p] for m in members) for p in range(width)]
+        split = False
+        for v in vectors:
+            distinct = len(set(v))
+            if distinct in (1, n):
+                continue
+            classes = Counter(v)
+            value, size = classes.most_common(1)[0]
+            if size < 2:
+                break
+            dropped = [m[0].name for m, x in zip(members, v) if x != value]
+            notes.append(f"{', '.join(dropped[:3])}{' ...' if len(dropped) > 3 else ''} use names the others "
+                         f"do not share (e.g. '{[x for x in v if x != value][0]}'); reduced the symmetric subset")
+            members = [m for m, x in zip(members, v) if x == value]
+            split = True
+            break
+        else:
+            names = {m[0].name for m in members}
+            families: dict[tuple[str, ...], None] = {}
+            shared: set[str] = set()
+            for v in vectors:
+                if len(set(v)) == 1:
+                    shared.add(v[0])
+                else:
+                    families.setdefault(v, None)
+            in_families = {x for v in families for x in v}
+            for x in shared | in_families:
+                head = x.partition(".")[0]
+                if head in names:
+                    notes.append(f"instances of {members[0][0].template} read each other's variables "
+                                 f"('{x}'); no symmetry")
+                    return None
+            if shared & in_families:
+                notes.append(f"'{sorted(shared & in_families)[0]}' is shared by all instances and also used "
+                             "per instance; no symmetry")
+                return None
+            return SymmetryGroup(
+                members[0][0].template,
+                tuple(m[0].name for m in members),
+                tuple(families),
+            )
+        if not split:
+            notes.append(f"instances of {members[0][0].template} have no common pattern of names")
+            return None
     return None
+
+
+def _check_invariance(
+    network: Network,
+    group: SymmetryGroup,
+    groups: Sequence[SymmetryGroup],
+    predicates: Sequence[Expr],
+    mode_only: bool,
+    receivers: dict[str, tuple[str, ...]],
+) -> str | None:
+    """Return why ``group`` is not a symmetry of the network, or ``None`` when it is."""
+    n = len(group.members)
+    generators = [[1, 0, *range(2, n)]]
+    if n > 2:
+        generators.append([(i + 1) % n for i in range(n)])
+    members = set(group.members)
+    others = [a for a in network.automata if a.name not in members]
+    if mode_only:
+        others = [_mode_skeleton_automaton(a) for a in others]
+    for perm in generators:
+        try:
+            ren = Renamer([group], [perm])
+        except RenameConflict as conflict:
+            return (f"'{conflict.args[0]}' does not move consistently when instances of {group.template} are "
+                    "exchanged (a ring or another order among them); no symmetry")
+        for a in others:
+            if not _same_automaton(ren.automaton(a), a):
+                return f"instance {a.name} treats the instances of {group.template} differently; no symmetry"
+        if not mode_only:
+            channels = {c.name: c for c in network.channels}
+            for c in network.channels:
+                renamed = ren.channel(c)
+                if channels.get(renamed.name) != renamed:
+                    return f"channel {c.name} differs from {renamed.name}; no symmetry"
+        for p in predicates:
+            if normal(ren.expr(p)) != normal(p):
+                return f"the property distinguishes instances of {group.template}; no symmetry reduction for it"
+    if not mode_only:
+        by_label: dict[str, list[tuple[str, Edge]]] = {}
+        for a in network.automata:
+            for e in a.edges:
+                if e.label is not None:
+                    by_label.setdefault(e.label, []).append((a.name, e))
+        for label, parts in by_label.items():
+            if not any(i in members for i, _ in parts):
+                continue
+            touched: dict[str, set[tuple[str, str]]] = {}
+            for inst, e in parts:
+                touched.setdefault(inst, set()).update(_queues_touched(network, receivers, inst, e))
+            seen: set[tuple[str, str]] = set()
+            for inst, queues in touched.items():
+                if seen & queues:
+                    return (f"the joint jump on '{label}' passes messages between its participants, so its effect "
+                            "depends on instance order; no symmetry")
+                seen |= queues
+    return None
+
+
+# --------------------------------------------------------------------------------------
+# Multiplicities
+# --------------------------------------------------------------------------------------
+
+
+def multinomial(total: int, parts: Sequence[int]) -> int:
+    """Return ``total! / prod(p!)``, the number of ways to place robots by counts ``parts``.
+
+    >>> multinomial(4, [2, 1, 1])
+    12
+    """
+    out, left = 1, total
+    for p in parts:
+        out *= math.comb(left, p)
+        left -= p
+    return out
+
+
+def _multiplicities_of_counts(counts: np.ndarray, totals: Sequence[tuple[int, slice]]) -> list[int]:
+    """Multinomials of each row of ``counts`` (groups by column slices), walking in sorted order.
+
+    Consecutive sorted rows differ by few robots, so each value comes from the previous
+    one by multiplying and dividing small integers: linear in the rows, not in N.
+    """
+    n = counts.shape[0]
+    out = [0] * n
+    if n == 0:
+        return out
+    order = np.lexsort(counts.T[::-1])
+    rows = counts[order].tolist()
+    prev: list[int] | None = None
+    cur = 0
+    for k, row in enumerate(rows):
+        if prev is not None:
+            up, down, terms = 1, 1, 0
+            for c, p in zip(row, prev):
+                if c < p:
+                    terms += p - c
+                    for x in range(c + 1, p + 1):
+                        up *= x
+                elif c > p:
+                    terms += c - p
+                    for x in range(p + 1, c + 1):
+                        down *= x
+                if terms > 64:
+                    break
+            if terms <= 64:
+                cur = cur * up // down
+            else:
+                prev = None
+        if prev is None:
+            cur = 1
+            for total, sl in totals:
+                cur *= multinomial(total, row[sl])
+        out[int(order[k])] = cur
+        prev = row
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# The counter abstraction
+# --------------------------------------------------------------------------------------
+
+
+def count_field(group: int, mode: str) -> str:
+    """Return the field counting the robots of group ``group`` in ``mode``."""
+    return f"#group{group}#{mode}"
+
+
+class _CounterBuilder:
+    def __init__(self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool) -> None:
+        self.network = network
+        self.groups = groups
+        self.mode_only = mode_only
+        self.members = {m: (gi, i) for gi, g in enumerate(groups) for i, m in enumerate(g.members)}
+        self.low = Lowering(network, mode_only, exclude=self.members)
+        self.reps = [network.automaton(g.members[0]) for g in groups]
+
+    def single(self, b: Builder, gi: int, edge: Edge) -> Expr:
+        src, tgt = count_field(gi, edge.source), count_field(gi, edge.target)
+        b.require(Compare(">=", b.current(src), Const(1)))
+        if src != tgt:
+            b.set(src, Binary("-", b.current(src), Const(1)))
+            b.set(tgt, Binary("+", b.current(tgt), Const(1)))
+        if not self.mode_only:
+            b.require(self.low.lower_expr(edge.guard))
+            for action in edge.actions:
+                b.action(self.groups[gi].members[0], action)
+        return Var(src)
+
+    def every(self, b: Builder, gi: int, label: str) -> tuple[Expr, dict[str, int]]:
+        rep = self.reps[gi]
+        chosen: dict[str, int] = {}
+        for k, e in enumerate(rep.edges):
+            if e.label == label:
+                chosen[e.source] = k
+        sums: dict[str, list[Expr]] = {m.name: [] for m in rep.modes}
+        moved: list[Expr] = []
+        for m in rep.modes:
+            c = Var(count_field(gi, m.name))
+            if m.name not in chosen:
+                b.require(Compare("==", c, Const(0)))
+                sums[m.name].append(c)
+                continue
+            e = rep.edges[chosen[m.name]]
+            if not self.mode_only and e.guard != TRUE:
+                b.require(disjoin(Compare("==", c, Const(0)), self.low.lower_expr(e.guard)))
+            sums[e.target].append(c)
+            if e.target != m.name:
+                moved.append(Compare(">=", c, Const(1)))
+        for m in rep.modes:
+            parts = sums[m.name]
+            value: Expr = Const(0)
+            for p in parts:
+                value = p if value == Const(0) else Binary("+", value, p)
+            b.set(count_field(gi, m.name), value)
+        return fold(disjoin(*moved)), chosen
+
+    def system(self) -> System:
+        transitions: list[Transition] = list(self.low.transitions())
+        participants = self.low.label_participants()
+        # private edges of a member: one robot in the source mode moves
+        for gi, rep in enumerate(self.reps):
+            for k, e in enumerate(rep.edges):
+                if e.label is None:
+                    b = Builder(self.low)
+                    weight = self.single(b, gi, e)
+                    t = b.finish(None, ((rep.name, e),), weight, None, (("single", gi, k),))
+                    if t is not None:
+                        transitions.append(t)
+        for label, autos in sorted(participants.items()):
+            roles: dict[int, list[int]] = {}
+            plain: list[Automaton] = []
+            for a in autos:
+                if a.name in self.members:
+                    gi, i = self.members[a.name]
+                    roles.setdefault(gi, []).append(i)
+                else:
+                    plain.append(a)
+            if not roles:
+                continue
+            family: dict[int, int] = {}
+            every: list[int] = []
+            skip = False
+            for gi, positions in roles.items():
+                if len(positions) == len(self.groups[gi].members):
+                    every.append(gi)
+                elif len(positions) == 1:
+                    if positions[0] != 0:
+                        skip = True  # an image of the transitions of member 0
+                    family[gi] = 0
+                else:
+                    raise AnalysisError(f"internal error: label '{label}' is shared by some robots of a group")
+            if skip:
+                continue
+            choices: list[list[tuple[str, Any]]] = []
+            for a in plain:
+                choices.append([("inst", (a.name, e)) for e in a.edges if e.label == label])
+            for gi in family:
+                rep = self.reps[gi]
+                choices.append([("single", (gi, k)) for k, e in enumerate(rep.edges) if e.label == label])
+            import itertools
+
+            for combo in itertools.product(*choices):
+                b = Builder(self.low)
+                weight: Expr | None = None
+                tag: list[Any] = []
+                parts: list[tuple[str, Edge]] = []
+                for kind, data in combo:
+                    if kind == "inst":
+                        inst, e = data
+                        b.move(inst, e)
+                        tag.append(("inst", inst, e))
+                        parts.append((inst, e))
+                    else:
+                        gi, k = data
+                        e = self.reps[gi].edges[k]
+                        w = self.single(b, gi, e)
+                        weight = w if weight is None else Binary("*", weight, w)
+                        tag.append(("single", gi, k))
+                        parts.append((self.reps[gi].name, e))
+                moves: list[Expr] = []
+                for gi in every:
+                    mv, chosen = self.every(b, gi, label)
+                    moves.append(mv)
+                    tag.append(("every", gi, chosen))
+                t = b.finish(label, tuple(parts), weight, fold(disjoin(*moves)) if moves else None, tuple(tag))
+                if t is not None:
+                    transitions.append(t)
+        extra_specs = []
+        extra_initial = []
+        for gi, (g, rep) in enumerate(zip(self.groups, self.reps)):
+            for m in rep.modes:
+                extra_specs.append((count_field(gi, m.name), 0, len(g.members), False))
+                extra_initial.append([len(g.members) if m.name == rep.initial else 0])
+        blocked = self.low.time_blocked()
+        if blocked is not None:
+            parts_b: list[Expr] = [blocked]
+            for gi, rep in enumerate(self.reps):
+                for m in rep.modes:
+                    stuck = TRUE if m.urgent else fold(negate(self.low.lower_expr(m.invariant)))
+                    if stuck != FALSE:
+                        parts_b.append(conjoin(Compare(">=", Var(count_field(gi, m.name)), Const(1)), stuck))
+            blocked = fold(disjoin(*parts_b))
+        return self.low.system(transitions, extra_specs, extra_initial, time_blocked=blocked)
+
+
+def _counter_possible(network: Network, g: SymmetryGroup, mode_only: bool) -> str | None:
+    """Return why the counter abstraction does not fit ``g``, or ``None`` when it does."""
+    rep = network.automaton(g.members[0])
+    members = [network.automaton(m) for m in g.members]
+    family_names = {n for fam in g.families for n in fam}
+    positions: dict[str, set[int]] = {}
+    for fam in g.families:
+        for i, n in enumerate(fam):
+            positions.setdefault(n, set()).add(i)
+    labels = set().union(*(m.alphabet for m in members))
+    for label in sorted(labels):
+        users = sum(1 for m in members if label in m.alphabet)
+        if label in family_names:
+            if users != 1 or len(positions[label]) != 1:
+                return f"label '{label}' plays different roles for different robots"
+            continue
+        if users != len(members):
+            return f"label '{label}' is used by some robots only"
+        sources = [e.source for e in rep.edges if e.label == label]
+        if len(sources) != len(set(sources)):
+            return f"a robot has two edges labelled '{label}' from one mode"
+        if not mode_only and any(e.actions for e in rep.edges if e.label == label):
+            return f"the all-party edges labelled '{label}' have actions"
+    if mode_only:
+        return None
+    if rep.variables:
+        return "the robots have local variables"
+    receivers = _receivers(network)
+    for c, rs in receivers.items():
+        if any(r in g.members for r in rs):
+            return "the robots receive messages"
+        if c in family_names:
+            return "the robots have their own channels"
+    return None
+
+
+class CounterView(View):
+    """Explore counts of robots per mode; concretise traces to named robots."""
+
+    reduction = "counter"
+    weighted = True
+
+    def __init__(self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo) -> None:
+        builder = _CounterBuilder(network, groups, mode_only)
+        system = builder.system()
+        super().__init__(network, builder.low, system)
+        self.builder = builder
+        self.groups = tuple(groups)
+        self.info = info
+        self.reps = builder.reps
+        self.count_fields = [count_field(gi, m.name) for gi, rep in enumerate(self.reps) for m in rep.modes]
+        self.totals: list[tuple[int, slice]] = []
+        start = 0
+        for g, rep in zip(groups, self.reps):
+            self.totals.append((len(g.members), slice(start, start + len(rep.modes))))
+            start += len(rep.modes)
+
+    def lower_predicate(self, expr: Expr) -> Expr:
+        return fold(self.lowering.lower_expr(self._ranks(expr)))
+
+    def _ranks(self, expr: Expr) -> Expr:
+        if isinstance(expr, InMode) and expr.automaton in self.builder.members:
+            gi, i = self.builder.members[expr.automaton]
+            rep = self.reps[gi]
+            names = rep.mode_names
+            if expr.mode not in names:
+                raise AnalysisError(f"there is no mode '{expr.automaton}.{expr.mode}'", expr.span)
+            k = names.index(expr.mode)
+            before: Expr = Const(0)
+            for m in names[:k]:
+                before = Binary("+", before, Var(count_field(gi, m)))
+            upto = Binary("+", before, Var(count_field(gi, expr.mode)))
+            # robots are listed by mode in the canonical representative: position i is in
+            # mode k when the robots in earlier modes number at most i and up to k more than i
+            return conjoin(Compare("<=", before, Const(i)), Compare("<", Const(i), upto))
+        if isinstance(expr, Unary):
+            return Unary(expr.op, self._ranks(expr.operand))
+        if isinstance(expr, (Binary, Compare)):
+            return type(expr)(expr.op, self._ranks(expr.left), self._ranks(expr.right))
+        if isinstance(expr, BoolOp):
+            return BoolOp(expr.op, tuple(self._ranks(o) for o in expr.operands))
+        if isinstance(expr, Ite):
+            return Ite(self._ranks(expr.cond), self._ranks(expr.then), self._ranks(expr.orelse))
+        if isinstance(expr, Call):
+            return Call(expr.func, tuple(self._ranks(a) for a in expr.args))
+        for n in iter_nodes(expr):
+            if isinstance(n, Var) and n.name.partition(".")[0] in self.builder.members:
+                raise AnalysisError(f"'{n.name}' is not kept by the counter abstraction")
+        return expr
+
+    def _counts(self, search: Search, rows: np.ndarray) -> np.ndarray:
+        cols = Columns(rows, search.fields)
+        if not self.count_fields:
+            return np.zeros((rows.shape[0], 0), dtype=np.int64)
+        return np.stack([cols[f] for f in self.count_fields], axis=1)
+
+    def multiplicities(self, search: Search, rows: np.ndarray) -> list[int]:
+        return _multiplicities_of_counts(self._counts(search, rows), self.totals)
+
+    def concrete_totals(self, search: Search) -> tuple[int, int]:
+        rows = search.all_rows()
+        mult = self.multiplicities(search, rows)
+        weights = np.concatenate(
+            [b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64) for b in search.batches]
+        ) if search.batches else np.zeros(0, dtype=np.int64)
+        states = sum(mult)
+        edges = sum(m * w for m, w in zip(mult, weights.tolist()) if w)
+        return states, edges
+
+    def _base(self, search: Search, row: np.ndarray) -> ConcreteState:
+        values = search.decode(row)
+        state = decode_state(self.network, self.lowering, values)
+        return state
+
+    def representative(self, search: Search, row: np.ndarray) -> ConcreteState:
+        """Return the concrete state with robots placed by rank (the first ones in the first modes)."""
+        state = self._base(search, row)
+        values = search.decode(row)
+        for gi, (g, rep) in enumerate(zip(self.groups, self.reps)):
+            pos = 0
+            for m in rep.modes:
+                for _ in range(values[count_field(gi, m.name)]):
+                    state.modes[g.members[pos]] = m.name
+                    pos += 1
+        return _ordered(self.network, state)
+
+    def trace(self, search: Search, path: list[tuple[np.ndarray, int | None]]) -> Any:
+        network = self.network
+        order = {a.name: k for k, a in enumerate(network.automata)}
+        start = self._base(search, path[0][0])
+        modes: list[list[str]] = []
+        for g, rep in zip(self.groups, self.reps):
+            modes.append([rep.initial] * len(g.members))
+            for m in g.members:
+                start.modes[m] = rep.initial
+        start = _ordered(network, start)
+        expected = [start]
+        jumps: list[tuple[str | None, list[tuple[str, Edge]]]] = []
+        for row, t in path[1:]:
+            assert t is not None
+            tr = self.system.transitions[t]
+            perms: list[list[int]] = [list(range(len(g.members))) for g in self.groups]
+            parts: list[tuple[str, Edge]] = []
+            # commands among non-members only carry no tag: their parts are concrete already
+            tags = tr.tag if tr.tag is not None else tuple(("inst", i, e) for i, e in tr.parts)
+            picked: dict[int, int] = {}
+            for item in tags:
+                if item[0] == "single":
+                    _, gi, k = item
+                    source = self.reps[gi].edges[k].source
+                    i = modes[gi].index(source)
+                    picked[gi] = i
+                    if i != 0:
+                        perms[gi][0], perms[gi][i] = i, 0
+            ren = Renamer(self.groups, perms)
+            for item in tags:
+                if item[0] == "inst":
+                    _, inst, e = item
+                    parts.append(_image_edge(network, ren, set(), inst, e, self.mode_only))
+                elif item[0] == "single":
+                    _, gi, k = item
+                    i = picked[gi]
+                    member = network.automaton(self.groups[gi].members[i])
+                    parts.append((member.name, member.edges[k]))
+                    modes[gi][i] = member.edges[k].target
+                else:
+                    _, gi, chosen = item
+                    for i, m in enumerate(self.groups[gi].members):
+                        member = network.automaton(m)
+                        e = member.edges[chosen[modes[gi][i]]]
+                        parts.append((m, e))
+                    for i, m in enumerate(self.groups[gi].members):
+                        modes[gi][i] = network.automaton(m).edges[chosen[modes[gi][i]]].target
+            parts.sort(key=lambda p: order[p[0]])
+            label = ren.name(tr.label) if tr.label is not None else None
+            state = self._base(search, row)
+            values = search.decode(row)
+            for gi, g in enumerate(self.groups):
+                for i, m in enumerate(g.members):
+                    state.modes[m] = modes[gi][i]
+                for mode in self.reps[gi].mode_names:
+                    if sum(1 for x in modes[gi] if x == mode) != values[count_field(gi, mode)]:
+                        raise AnalysisError("internal error: a concretised trace disagrees with the counts")
+            expected.append(_ordered(network, state))
+            jumps.append((label, parts))
+        return replay(network, start, jumps, self.mode_only, expected)
+
+
+def _image_edge(network: Network, ren: Renamer, members: set[str], inst: str, edge: Edge,
+                mode_only: bool) -> tuple[str, Edge]:
+    """Return the instance and edge that ``(inst, edge)`` becomes under the renaming."""
+    source = network.automaton(inst)
+    target = network.automaton(ren.name(inst))
+    if inst in members:
+        return target.name, target.edges[source.edges.index(edge)]
+    if mode_only:
+        label = ren.name(edge.label) if edge.label is not None else None
+        for e in target.edges:
+            if (e.source, e.target, e.label) == (edge.source, edge.target, label):
+                return target.name, e
+    else:
+        renamed = ren.edge(edge)
+        if renamed in target.edges:
+            return target.name, renamed
+    raise AnalysisError("internal error: a renamed edge is missing while concretising a trace")
+
+
+def _ordered(network: Network, state: ConcreteState) -> ConcreteState:
+    modes = {a.name: state.modes[a.name] for a in network.automata if a.name in state.modes}
+    return ConcreteState(modes, state.values, state.queues)
+
+
+# --------------------------------------------------------------------------------------
+# Sorted local states
+# --------------------------------------------------------------------------------------
+
+
+class SortedView(View):
+    """Explore concrete states canonicalised by sorting each group's member blocks."""
+
+    reduction = "sorted-local"
+    weighted = True
+
+    def __init__(self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo) -> None:
+        low = Lowering(network, mode_only)
+        blocks = [self._blocks(low, g) for g in groups]
+        units = [block for group_blocks in blocks for block in group_blocks]
+        system = low.system(units=units, blocks=tuple(tuple(tuple(b) for b in gb) for gb in blocks))
+        super().__init__(network, low, system)
+        self.groups = tuple(groups)
+        self.member_names = {m for g in groups for m in g.members}
+        self.info = info
+        fields = {f.name: f for f in system.fields}
+        self.geometry: list[list[tuple[int, int, int]]] = []  # per group, per member: (word, offset, width)
+        for gb in blocks:
+            geo = []
+            for block in gb:
+                fs = [fields[n] for n in block]
+                width = sum(f.width for f in fs)
+                word = fs[0].word
+                offset = min(f.offset for f in fs)
+                geo.append((word, offset, width))
+            if len({w for _, _, w in geo}) != 1:
+                raise AnalysisError("internal error: member blocks differ in width")
+            self.geometry.append(geo)
+        self.canon = self._canon
+
+    @staticmethod
+    def _blocks(low: Lowering, g: SymmetryGroup) -> list[list[str]]:
+        positions: dict[str, set[int]] = {}
+        vector_of: dict[str, int] = {}
+        for k, fam in enumerate(g.families):
+            for i, n in enumerate(fam):
+                positions.setdefault(n, set()).add(i)
+                vector_of.setdefault(n, k)
+
+        def owner_of(name: str) -> int | None:
+            got = positions.get(name)
+            if got is None:
+                return None
+            if len(got) != 1:
+                raise AnalysisError(f"'{name}' belongs to different instances in different roles")
+            return next(iter(got))
+
+        members = {m: i for i, m in enumerate(g.members)}
+        keyed: list[list[tuple[Any, str]]] = [[] for _ in g.members]
+        for name, *_ in low.specs:
+            owner: int | None = None
+            key: Any = None
+            if name.endswith("#mode"):
+                inst = name[: -len("#mode")]
+                if inst in members:
+                    owner, key = members[inst], (0,)
+            elif "#" in name:
+                channel, receiver, slot = name.rsplit("#", 2)
+                role = ("fam", vector_of[channel]) if channel in vector_of else ("shared", channel)
+                if receiver in members:
+                    owner, key = members[receiver], (2, role, slot)
+                elif channel in positions:
+                    owner, key = owner_of(channel), (3, role, receiver, slot)
+            else:
+                head, _, rest = name.partition(".")
+                if head in members:
+                    owner, key = members[head], (1, rest)
+                elif name in positions:
+                    owner, key = owner_of(name), (4, vector_of[name])
+            if owner is not None:
+                keyed[owner].append((key, name))
+        out = []
+        reference: list[Any] | None = None
+        for items in keyed:
+            items.sort(key=lambda x: repr(x[0]))
+            keys = [k for k, _ in items]
+            if reference is None:
+                reference = keys
+            elif keys != reference:
+                raise AnalysisError("the instances own different fields")
+            out.append([n for _, n in items])
+        return out
+
+    def _extract(self, rows: np.ndarray, gi: int) -> np.ndarray:
+        geo = self.geometry[gi]
+        width = geo[0][2]
+        mask = _U64((1 << width) - 1) if width < 64 else _U64(2**64 - 1)
+        cols = []
+        for word, offset, _ in geo:
+            col = rows[:, word]
+            cols.append((col >> _U64(offset)) & mask if offset else col & mask)
+        return np.stack(cols, axis=1)
+
+    def _canon(self, rows: np.ndarray) -> np.ndarray:
+        out = rows.copy()
+        for gi, geo in enumerate(self.geometry):
+            width = geo[0][2]
+            if width == 0:
+                continue
+            blocks = np.sort(self._extract(rows, gi), axis=1)
+            mask = (1 << width) - 1
+            for j, (word, offset, _) in enumerate(geo):
+                keep = _U64(~(mask << offset) % (1 << 64))
+                out[:, word] = (out[:, word] & keep) | (blocks[:, j] << _U64(offset))
+        return out
+
+    def multiplicities(self, search: Search, rows: np.ndarray) -> list[int]:
+        n = rows.shape[0]
+        out = [1] * n
+        for gi, g in enumerate(self.groups):
+            blocks = np.sort(self._extract(rows, gi), axis=1)
+            eq = blocks[:, 1:] == blocks[:, :-1]
+            keys = np.ascontiguousarray(eq).view(np.dtype((np.void, eq.shape[1]))).reshape(-1) if eq.shape[1] else None
+            cache: dict[bytes, int] = {}
+            for r in range(n):
+                key = bytes(keys[r]) if keys is not None else b""
+                got = cache.get(key)
+                if got is None:
+                    runs, run = [], 1
+                    for same in eq[r].tolist():
+                        if same:
+                            run += 1
+                        else:
+                            runs.append(run)
+                            run = 1
+                    runs.append(run)
+                    got = cache[key] = multinomial(len(g.members), runs)
+                out[r] *= got
+        return out
+
+    def concrete_totals(self, search: Search) -> tuple[int, int]:
+        rows = search.all_rows()
+        mult = self.multiplicities(search, rows)
+        weights = np.concatenate(
+            [b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64) for b in search.batches]
+        ) if search.batches else np.zeros(0, dtype=np.int64)
+        return sum(mult), sum(m * w for m, w in zip(mult, weights.tolist()) if w)
+
+    def representative(self, search: Search, row: np.ndarray) -> ConcreteState:
+        return self.concrete(search.decode(row))
+
+    def trace(self, search: Search, path: list[tuple[np.ndarray, int | None]]) -> Any:
+        network = self.network
+        order = {a.name: k for k, a in enumerate(network.automata)}
+        perms = [list(range(len(g.members))) for g in self.groups]
+        start = self.concrete(search.decode(path[0][0]))
+        expected = [start]
+        jumps: list[tuple[str | None, list[tuple[str, Edge]]]] = []
+        row = path[0][0]
+        for nxt, t in path[1:]:
+            assert t is not None
+            tr = self.system.transitions[t]
+            ren = Renamer(self.groups, perms)
+            parts = []
+            for inst, e in tr.parts:
+                parts.append(_image_edge(network, ren, self.member_names, inst, e, self.mode_only))
+            parts.sort(key=lambda p: order[p[0]])
+            label = ren.name(tr.label) if tr.label is not None else None
+            succ = search.successor(row, t).reshape(1, -1)
+            if not np.array_equal(self._canon(succ)[0], nxt):
+                raise AnalysisError("internal error: a reduced trace step does not lead to the next state")
+            expected.append(_permuted(self.concrete(search.decode(succ[0])), ren, network))
+            new_perms = []
+            for gi, perm in enumerate(perms):
+                blocks = self._extract(succ, gi)[0]
+                sort_order = np.argsort(blocks, kind="stable").tolist()
+                new_perms.append([perm[j] for j in sort_order])
+            perms = new_perms
+            jumps.append((label, parts))
+            row = nxt
+        return replay(network, start, jumps, self.mode_only, expected)
+
+
+def _permuted(state: ConcreteState, ren: Renamer, network: Network) -> ConcreteState:
+    modes = {ren.name(k): v for k, v in state.modes.items()}
+    values = {ren.name(k): v for k, v in state.values.items()}
+    queues = {(ren.name(c), ren.name(r)): q for (c, r), q in state.queues.items()}
+    return _ordered(network, ConcreteState(modes, values, queues))
+
+
+# --------------------------------------------------------------------------------------
+# Choosing the reduction
+# --------------------------------------------------------------------------------------
+
+
+def _describe(groups: Sequence[SymmetryGroup]) -> str:
+    parts = []
+    for g in groups:
+        name = g.template or "one automaton"
+        parts.append(f"{len(g.members)} interchangeable instances of {name} ({g.members[0]} .. {g.members[-1]})")
+    return "; ".join(parts)
+
+
+def reduced_view(
+    network: Network,
+    mode_only: bool,
+    predicates: Sequence[Expr],
+    symmetry: str,
+) -> tuple[View | None, str]:
+    """Return a reduced view of ``network`` (or ``None``) and why that reduction was chosen.
+
+    The view carries ``info``, a ``SymmetryInfo``. ``symmetry="on"`` logs a warning when
+    no reduction is possible; ``"auto"`` says so only in the reason.
+    """
+    groups, notes = find_groups(network, predicates, mode_only)
+    if not groups:
+        why = "; ".join(notes) if notes else "no interchangeable instances"
+        if symmetry == "on":
+            log.warning("symmetry requested but not used: %s", why)
+        return None, why
+    extra = f" ({'; '.join(notes)})" if notes else ""
+    why_not = [w for w in (_counter_possible(network, g, mode_only) for g in groups) if w is not None]
+    if not why_not:
+        info = SymmetryInfo("counter", f"counter abstraction: {_describe(groups)}{extra}",
+                            tuple(g.members for g in groups))
+        return CounterView(network, groups, mode_only, info), info.reason
+    reason = f"sorted local states ({why_not[0]}): {_describe(groups)}{extra}"
+    info = SymmetryInfo("sorted-local", reason, tuple(g.members for g in groups))
+    try:
+        return SortedView(network, groups, mode_only, info), info.reason
+    except AnalysisError as error:
+        why = f"symmetry found but not usable: {error}"
+        log.info("%s", why)
+        return None, why

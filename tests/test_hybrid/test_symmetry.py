@@ -1,0 +1,254 @@
+"""Symmetry reduction: detection, quotients that agree with full runs, concrete traces."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hybrid import explicit, symmetry
+from hybrid.evaluate import evaluate
+from hybrid.expr import TRUE, Available, BoolOp, Compare, Const, Expr, InMode, Unary, Var
+from hybrid.model import (
+    Assign,
+    Automaton,
+    Channel,
+    Edge,
+    Mode,
+    Network,
+    Property,
+    PropertyKind,
+    Receive,
+    Send,
+    Variable,
+    VarKind,
+)
+from hybrid.results import Status
+from tests.test_hybrid.test_explicit import m3
+
+
+def _agree(net: Network, mode_only: bool) -> tuple[explicit.Exploration, explicit.Exploration]:
+    full = explicit.explore(net, mode_only=mode_only, symmetry="off")
+    red = explicit.explore(net, mode_only=mode_only, symmetry="on")
+    assert full.complete and red.complete
+    assert red.concrete_states == full.states
+    assert red.concrete_edges == full.edges
+    assert red.concrete_sinks == full.sink_count
+    assert red.concrete_deadlocks == full.deadlock_count
+    assert (red.terminal_sccs == ()) == (full.terminal_sccs == ()) or red.terminal_sccs is None
+    return full, red
+
+
+# --------------------------------------------------------------------------------------
+# Random symmetric teams
+# --------------------------------------------------------------------------------------
+
+
+@st.composite
+def symmetric_networks(draw: st.DrawFn) -> tuple[Network, list[str], list[str]]:
+    """Draw N copies of a random template, optionally with a coordinator; return it, members, modes."""
+    n = draw(st.integers(2, 4))
+    modes = [f"m{j}" for j in range(draw(st.integers(2, 3)))]
+    local = draw(st.booleans())
+    coordinator = draw(st.booleans())
+    broadcast = coordinator and draw(st.booleans())
+    template: list[tuple[str, str, str, Any, Any]] = []
+    for _ in range(draw(st.integers(1, 5))):
+        src, dst = draw(st.sampled_from(modes)), draw(st.sampled_from(modes))
+        kind = draw(st.sampled_from(["private", "private", "shared", "family" if coordinator else "private"]))
+        guard = draw(st.sampled_from(["true", "flag", "noflag"] if local else ["true"]))
+        action = draw(st.sampled_from(["none", "set", "clear"] if local else ["none"]))
+        template.append((src, dst, kind, guard, action))
+    if broadcast:
+        template.append((modes[0], modes[0], "receive", "avail", "receive"))
+    members = [f"r[{i}]" for i in range(1, n + 1)]
+    autos = []
+    for i, name in enumerate(members, 1):
+        flag = f"{name}.flag"
+        variables = (Variable(flag, VarKind.BOOL, False, False),) if local else ()
+        edges = []
+        for src, dst, kind, guard, action in template:
+            label = {"private": None, "shared": "s", "family": f"f[{i}]", "receive": None}[kind]
+            g: Expr = {"true": TRUE, "flag": Var(flag), "noflag": Unary("not", Var(flag)),
+                       "avail": Available("b", name)}[guard]
+            acts: tuple[Any, ...] = {
+                "none": (),
+                "set": (Assign(flag, Const(True)),),
+                "clear": (Assign(flag, Const(False)),),
+                "receive": (Receive("b", flag),) if local else (),
+            }[action]
+            if action == "receive" and not local:
+                g = Available("b", name)
+            edges.append(Edge(src, dst, g, acts, label))
+        autos.append(Automaton(name, variables, tuple(Mode(m) for m in modes), tuple(edges), modes[0],
+                               "Robot", (Fraction(i),)))
+    channels: tuple[Channel, ...] = ()
+    if coordinator:
+        c_edges = []
+        for i in range(1, n + 1):
+            if any(k == "family" for _, _, k, _, _ in template):
+                c_edges.append(Edge("idle", "busy", label=f"f[{i}]"))
+        if any(k == "shared" for _, _, k, _, _ in template) and draw(st.booleans()):
+            c_edges.append(Edge("busy", "idle", label="s"))
+        else:
+            c_edges.append(Edge("busy", "idle"))
+        if broadcast:
+            channels = (Channel("b", VarKind.BOOL, broadcast=True, capacity=draw(st.integers(1, 2))),)
+            c_edges.append(Edge("idle", "idle", actions=(Send("b", Const(True)),)))
+        autos.append(Automaton("coord", (), (Mode("idle"), Mode("busy")), tuple(c_edges), "idle"))
+    return Network(tuple(autos), channels), members, modes
+
+
+def _symmetric_predicate(data: st.DataObject, members: list[str], modes: list[str]) -> Expr:
+    m = data.draw(st.sampled_from(modes))
+    op = data.draw(st.sampled_from(["and", "or"]))
+    return BoolOp(op, tuple(InMode(r, m) for r in members))
+
+
+@given(symmetric_networks())
+@settings(max_examples=50, deadline=None)
+def test_random_symmetric_teams_agree(drawn: tuple[Network, list[str], list[str]]) -> None:
+    """Reduced and full runs agree on concrete states, edges, sinks and deadlocks."""
+    net, members, _ = drawn
+    for mode_only in (True, False):
+        full, red = _agree(net, mode_only)
+        assert red.symmetry.reduction in ("counter", "sorted-local"), red.symmetry.reason
+        assert set(members) <= set(red.symmetry.groups[0])
+        for trace in red.sinks + red.deadlocks:
+            assert {name for name, _ in trace.steps[-1].mode} == {a.name for a in net.automata}
+
+
+@given(symmetric_networks(), st.data())
+@settings(max_examples=40, deadline=None)
+def test_random_symmetric_verdicts_agree(drawn: tuple[Network, list[str], list[str]], data: st.DataObject) -> None:
+    """Check verdicts of symmetric predicates agree; witnesses end in a state satisfying them."""
+    net, members, modes = drawn
+    pred = _symmetric_predicate(data, members, modes)
+    for kind in (PropertyKind.REACHABLE, PropertyKind.UNREACHABLE, PropertyKind.DEADLOCK_FREE):
+        prop = Property("p", kind, None if kind is PropertyKind.DEADLOCK_FREE else pred)
+        full = explicit.check_property(net, prop, symmetry="off")
+        red = explicit.check_property(net, prop, symmetry="on")
+        assert red.status is full.status
+        if red.trace is not None and kind is not PropertyKind.DEADLOCK_FREE:
+            last = red.trace.steps[-1]
+            assert evaluate(pred, dict(last.valuation), dict(last.mode)) is True
+        if red.trace is not None and full.trace is not None:
+            assert len(red.trace) == len(full.trace)  # both shortest
+
+
+# --------------------------------------------------------------------------------------
+# M3 and friends
+# --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("n", [2, 3, 6, 10])
+def test_m3_counter_agrees(n: int) -> None:
+    """The counter abstraction of M3 has 2N+2 states standing for 2^(N+1)."""
+    _, red = _agree(m3(n), mode_only=True)
+    assert red.symmetry.reduction == "counter" and red.states == 2 * n + 2
+
+
+def test_m3_large_counts_are_exact() -> None:
+    """For 1000 robots the concrete counts are exact big integers."""
+    e = explicit.explore(m3(1000), mode_only=True)
+    assert e.states == 2002 and e.concrete_states == 2**1001 and e.concrete_edges == 1000 * 2**1000 + 2
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_m3_with_local_flags_sorted_local(n: int) -> None:
+    """With a local flag per robot the quotient sorts local states and still agrees."""
+    _, red = _agree(m3(n, ready=True), mode_only=False)
+    assert red.symmetry.reduction == "sorted-local"
+
+
+def test_leader_reduces_the_symmetric_subset() -> None:
+    """A robot that differs (here: an extra edge) is left out; the others are still reduced."""
+    net = m3(5)
+    first = net.automata[0]
+    leader = Automaton(first.name, first.variables, first.modes, (*first.edges, Edge("Wait", "Dock")),
+                       first.initial, first.template, first.arguments)
+    net = Network((leader, *net.automata[1:]))
+    _, red = _agree(net, mode_only=True)
+    assert red.symmetry.groups == (tuple(f"robot[{i}]" for i in range(2, 6)),)
+    assert "robot[1]" in red.symmetry.reason
+
+
+def test_property_that_names_a_robot_disables_reduction() -> None:
+    """A property about robot 1 alone is not symmetric: no reduction, same verdict."""
+    prop = Property("p", PropertyKind.REACHABLE, BoolOp("and", (InMode("robot[1]", "Lost"), InMode("robot[2]", "Transport"))))
+    r = explicit.check_property(m3(4), prop, mode_only=True)
+    assert dict(r.details)["symmetry"] == "none"
+    assert "property" in dict(r.details)["symmetry_reason"]
+    assert r.status is explicit.check_property(m3(4), prop, mode_only=True, symmetry="off").status
+
+
+def test_counter_trace_names_robots() -> None:
+    """A witness of "all robots in Lost" from the counter run is a concrete, replayed run."""
+    pred = BoolOp("and", tuple(InMode(f"robot[{i}]", "Lost") for i in range(1, 5)))
+    net = m3(4, ready=False)
+    x = Variable("robot[1].x", VarKind.REAL, Fraction(0), Fraction(0))
+    del x  # M3 here is discrete: check the explicit path
+    r = explicit.check_property(net, Property("p", PropertyKind.REACHABLE, pred))
+    assert r.status is Status.HOLDS and dict(r.details)["symmetry"] == "counter"
+    assert r.trace is not None
+    assert len(r.trace) == 1 + 4 + 1 + 4  # dock, all ready, lose one by one
+    movers = [s.edges[0][0] for s in r.trace.steps[1:] if len(s.edges) == 1]
+    assert sorted(set(movers)) == [f"robot[{i}]" for i in range(1, 5)]
+    assert all(m == "Lost" for _, m in r.trace.steps[-1].mode)
+
+
+def test_swapped_labels_are_a_symmetry() -> None:
+    """Two robots whose labels swap roles (M2's lost1/lost2) are interchangeable on the mode graph."""
+    def robot(name: str, mine: str, theirs: str) -> Automaton:
+        edges = (Edge("A", "W"), Edge("W", "T", label="go"), Edge("T", "L"), Edge("T", "A", label=theirs),
+                 Edge("L", "A", label=mine))
+        return Automaton(name, (), tuple(Mode(m) for m in "AWTL"), edges, "A", "Robot")
+
+    net = Network((robot("robot1", "lost1", "lost2"), robot("robot2", "lost2", "lost1")))
+    full, red = _agree(net, mode_only=True)
+    assert red.symmetry.reduction == "sorted-local" and red.states < full.states
+    assert [m for _, m in red.sinks[0].steps[-1].mode] == ["L", "L"]
+
+
+def test_ring_is_not_a_full_symmetry() -> None:
+    """A ring of channels (each robot sends to the next) is not invariant under all permutations."""
+    n = 3
+    chans = tuple(Channel(f"c[{i}]", VarKind.BOOL) for i in range(n))
+    autos = []
+    for i in range(n):
+        name = f"r[{i}]"
+        edges = (
+            Edge("p", "q", actions=(Send(f"c[{(i + 1) % n}]", Const(True)),)),
+            Edge("q", "p", Available(f"c[{i}]", name)),
+        )
+        autos.append(Automaton(name, (), (Mode("p"), Mode("q")), edges, "p", "R"))
+    groups, notes = symmetry.find_groups(Network(tuple(autos), chans))
+    assert groups == () and any("consistently" in n for n in notes)
+
+
+def test_multinomial_walk_matches_direct() -> None:
+    """The incremental multinomials equal the direct formula."""
+    import numpy as np
+
+    rows = np.array([[3, 0, 1], [2, 1, 1], [0, 4, 0], [1, 1, 2], [4, 0, 0]], dtype=np.int64)
+    got = symmetry._multiplicities_of_counts(rows, [(4, slice(0, 3))])
+    assert got == [symmetry.multinomial(4, list(r)) for r in rows.tolist()]
+
+
+def test_coordinator_with_family_labels() -> None:
+    """A coordinator syncing with each robot on its own label, then moving alone (a regression)."""
+    robots = [
+        Automaton(f"r[{i}]", (), (Mode("m0"), Mode("m1")), (Edge("m0", "m1", label=f"f[{i}]"),), "m0", "Robot")
+        for i in (1, 2, 3)
+    ]
+    coord_edges = tuple(Edge("idle", "busy", label=f"f[{i}]") for i in (1, 2, 3)) + (Edge("busy", "idle"),)
+    coord = Automaton("coord", (), (Mode("idle"), Mode("busy")), coord_edges, "idle")
+    net = Network((*robots, coord))
+    full, red = _agree(net, mode_only=True)
+    assert red.symmetry.reduction == "counter" and red.sink_count == 1
+    last = red.sinks[0].steps[-1]
+    assert dict(last.mode) == {"r[1]": "m1", "r[2]": "m1", "r[3]": "m1", "coord": "idle"}
+    assert [s.label for s in red.sinks[0].steps[1:]] == ["f[1]", None, "f[2]", None, "f[3]", None]
