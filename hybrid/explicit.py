@@ -739,9 +739,9 @@ class Columns:
 
     def take(self, keep: np.ndarray) -> Columns:
         """Return the columns of the rows selected by the boolean or index array ``keep``."""
-        out = Columns(self.rows[keep], self.fields)
+        out = Columns(_select(self.rows, keep), self.fields)
         for k, v in self.cache.items():
-            out.cache[k] = v[keep]
+            out.cache[k] = np.compress(keep, v)
         return out
 
 
@@ -964,6 +964,12 @@ _FLIP = {"<": ">", "<=": ">=", ">": "<", ">=": "<=", "==": "==", "!=": "!="}
 def _field_test(p: Expr, fields: Mapping[str, Field]) -> tuple[str, str, int] | None:
     """Recognise ``field OP constant`` (either side), ``b`` and ``not b`` for a bool field."""
     if isinstance(p, Compare):
+        # ``f + c OP k`` is ``f OP k - c`` (the domain checks of ``f := f + c`` look like this)
+        for side, other, op in ((p.left, p.right, p.op), (p.right, p.left, _FLIP[p.op])):
+            if isinstance(side, Binary) and side.op in ("+", "-") and isinstance(side.left, Var):
+                c, k = _const_int(side.right), _const_int(other)
+                if side.left.name in fields and c is not None and k is not None and not fields[side.left.name].boolean:
+                    return side.left.name, op, k - c if side.op == "+" else k + c
         if isinstance(p.left, Var) and p.left.name in fields and _const_int(p.right) is not None:
             return p.left.name, p.op, _const_int(p.right)  # type: ignore[return-value]
         if isinstance(p.right, Var) and p.right.name in fields and _const_int(p.left) is not None:
@@ -1020,12 +1026,39 @@ def _split_guard(guard: Expr, fields: Mapping[str, Field]) -> Split | None:
         elif op == "!=" and not 0 <= k <= top:
             continue
         ranges.append((f, op, k))
+    # intersect the ranges per field; a range of one value becomes an equality
+    bounds: dict[str, list[int]] = {}
+    others: list[tuple[Field, str, int]] = []
+    by_name = {f.name: f for f, _, _ in ranges}
     for f, op, k in ranges:
+        lo_hi = bounds.setdefault(f.name, [0, f.hi - f.lo])
+        if op == ">=":
+            lo_hi[0] = max(lo_hi[0], k)
+        elif op == "<=":
+            lo_hi[1] = min(lo_hi[1], k)
+        else:
+            others.append((f, op, k))
+    ranges = []
+    for name, (lo, hi) in bounds.items():
+        f = by_name[name]
+        if lo > hi:
+            return None
+        if lo == hi:
+            value = lo + f.lo
+            if fixed.get(name, value) != value:
+                return None
+            fixed[name] = value
+            continue
+        if lo > 0:
+            ranges.append((f, ">=", lo))
+        if hi < f.hi - f.lo:
+            ranges.append((f, "<=", hi))
+    for f, op, k in ranges + others:
         if f.name in fixed:
             v = fixed[f.name] - f.lo
             if not {"<=": v <= k, ">=": v >= k, "!=": v != k}[op]:
                 return None
-    ranges = [r for r in ranges if r[0].name not in fixed]
+    ranges = [r for r in ranges + others if r[0].name not in fixed]
     return fixed, ranges, rest
 
 
@@ -1057,6 +1090,7 @@ class CompiledTransition:
         "clear",
         "setbits",
         "updates",
+        "copies",
         "weight",
         "moves",
         "nonzero",
@@ -1092,10 +1126,6 @@ class CompiledTransition:
                 affine[n] = a
                 continue
             general.append((n, v))
-        if general:
-            # keep it simple: compute every updated field in the general path
-            general = updates
-            const_updates, affine = {}, {}
         for n, a in affine.items():
             f = fields[n]
             top = f.hi - f.lo
@@ -1111,7 +1141,8 @@ class CompiledTransition:
             eq_mask[f.word] |= f.mask
             eq_pat[f.word] |= (v - f.lo) << f.offset
         tests: list[tuple[int, Any, Any, Any]] = []
-        for w in range(words):
+        mode_words = {fields[n].word for n in fixed if n.endswith("#mode")}
+        for w in sorted(range(words), key=lambda w: (w not in mode_words, w)):
             if eq_mask[w]:
                 tests.append((w, _U64(eq_mask[w]), np.equal, _U64(eq_pat[w])))
         ops = {"<=": np.less_equal, ">=": np.greater_equal, "!=": np.not_equal}
@@ -1133,47 +1164,52 @@ class CompiledTransition:
         self.delta = np.array([d % (1 << 64) for d in delta], dtype=_U64)
         self.nonzero = any(d % (1 << 64) for d in delta)
         loose = {n: c for n, c in const_updates.items() if n not in fixed}
-        if general:
-            self.kind = "general"
-            clear = [0] * words
-            self.updates = []
-            for n, v in general:
-                f = fields[n]
-                clear[f.word] |= f.mask
+        clear = [0] * words
+        for n in loose:
+            clear[fields[n].word] |= fields[n].mask
+        self.updates = []
+        self.copies = []
+        for n, v in general:
+            f = fields[n]
+            clear[f.word] |= f.mask
+            src = fields.get(v.name) if isinstance(v, Var) else None
+            if src is not None and src.lo == f.lo and src.width == f.width and src.boolean == f.boolean:
+                self.copies.append((src, f))  # a bit copy: same domain, no decoding
+            else:
                 self.updates.append((f, compiler.compile(v, numeric=not f.boolean)))
-            self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
-        elif loose:
-            self.kind = "set"
-            clear = [0] * words
-            for n in loose:
-                clear[fields[n].word] |= fields[n].mask
-            self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
-            self.setbits = _pack_const(fields, loose, words)
-        else:
-            self.kind = "delta"
+        self.clear = np.array([~c % (1 << 64) for c in clear], dtype=_U64)
+        self.setbits = _pack_const(fields, loose, words)
+        self.kind = "general" if general else ("set" if loose else "delta")
         self.weight = compiler.compile(t.weight, numeric=True) if t.weight is not None else None
         self.moves = compiler.compile(t.moves) if t.moves is not None else None
 
-    def fire(self, rows: np.ndarray, fields: Mapping[str, Field]) -> tuple[np.ndarray, np.ndarray, Columns | None]:
-        """Return the indices of ``rows`` where the command is enabled and their successors."""
+    def fire(
+        self, rows: np.ndarray, fields: Mapping[str, Field], columns: Sequence[np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, Columns | None]:
+        """Return the indices of ``rows`` where the command is enabled and their successors.
+
+        ``columns`` are the words of ``rows`` as contiguous arrays (tests run on them).
+        """
+        if columns is None:
+            columns = word_columns(rows)
         if self.tests:
             sel = None
             for w, mask, op, value in self.tests:
-                hit = op(rows[:, w] & mask, value)
+                hit = op(columns[w] & mask, value)
                 sel = hit if sel is None else (sel & hit)
             idx = np.flatnonzero(sel)
         else:
             idx = np.arange(rows.shape[0])
         if idx.size == 0:
             return idx, _EMPTY_ROWS, None
-        sub = rows[idx]
+        sub = _take(rows, idx)
         cols: Columns | None = None
         if self.guard is not None:
             cols = Columns(sub, fields)
             ok = self.guard(cols)
             if not ok.all():
-                idx = idx[ok]
-                sub = sub[ok]
+                idx = np.compress(ok, idx)
+                sub = _select(sub, ok)
                 cols = cols.take(ok)
             if idx.size == 0:
                 return idx, _EMPTY_ROWS, None
@@ -1182,9 +1218,17 @@ class CompiledTransition:
         if self.kind == "set":
             out = (sub & self.clear) | self.setbits
             return idx, out + self.delta if self.nonzero else out, cols
+        out = (sub & self.clear) | self.setbits
+        if self.nonzero:
+            out += self.delta
+        for src, f in self.copies:
+            if f.width:
+                bits = (sub[:, src.word] >> _U64(src.offset)) & _U64((1 << f.width) - 1)
+                out[:, f.word] |= bits << _U64(f.offset)
+        if not self.updates:
+            return idx, out, cols
         if cols is None:
             cols = Columns(sub, fields)
-        out = sub & self.clear
         ok_all = None
         for f, fn in self.updates:
             v = fn(cols)
@@ -1198,9 +1242,27 @@ class CompiledTransition:
             if f.width:
                 out[:, f.word] |= stored << _U64(f.offset) if f.offset else stored
         if ok_all is not None:
-            idx, out = idx[ok_all], out[ok_all]
+            idx, out = np.compress(ok_all, idx), _select(out, ok_all)
             cols = cols.take(ok_all)
         return idx, out, cols
+
+
+def _take(rows: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    """Gather rows by index (``np.take`` along axis 0 is several times faster than ``rows[idx]``)."""
+    return np.take(rows, idx, axis=0)
+
+
+def _select(rows: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Keep the rows where ``keep`` is true (``np.compress``: faster than boolean indexing)."""
+    return np.compress(keep, rows, axis=0)
+
+
+def word_columns(rows: np.ndarray) -> list[np.ndarray]:
+    """Return each word of the packed rows as a contiguous array."""
+    if rows.shape[1] == 1:
+        return [rows.reshape(-1)]
+    t = np.ascontiguousarray(rows.T)
+    return [t[w] for w in range(rows.shape[1])]
 
 
 def _as_void(rows: np.ndarray) -> np.ndarray:
@@ -1208,64 +1270,165 @@ def _as_void(rows: np.ndarray) -> np.ndarray:
     return rows.view(np.dtype((np.void, 8 * rows.shape[1]))).reshape(-1)
 
 
+_GOLDEN = _U64(0x9E3779B97F4A7C15)
+_MIX1 = _U64(0xBF58476D1CE4E5B9)
+_MIX2 = _U64(0x94D049BB133111EB)
+
+
+def row_hash(rows: np.ndarray) -> np.ndarray:
+    """Return a 64-bit hash of each multi-word row: a sort key; collisions are resolved exactly."""
+    h = rows[:, 0] * _GOLDEN
+    for w in range(1, rows.shape[1]):
+        h ^= rows[:, w] * (_MIX1 if w % 2 else _MIX2)
+        h ^= h >> _U64(29)
+    return h
+
+
+def rows_differ(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return, per row, whether two arrays of packed rows differ (word by word: faster than ``any(axis=1)``)."""
+    out = a[:, 0] != b[:, 0]
+    for w in range(1, a.shape[1]):
+        out |= a[:, w] != b[:, w]
+    return out
+
+
+def _sort_colliding(hs: np.ndarray, rs: np.ndarray, clash: np.ndarray) -> None:
+    """Sort, in place, the rows of each run of equal hashes that holds different rows."""
+    for i in np.flatnonzero(clash).tolist():
+        lo = i
+        while lo > 0 and hs[lo - 1] == hs[i]:
+            lo -= 1
+        hi = i + 1
+        while hi < hs.shape[0] and hs[hi] == hs[i]:
+            hi += 1
+        block = rs[lo:hi]
+        order = np.lexsort(block.T[::-1])
+        rs[lo:hi] = block[order]
+
+
 def sorted_unique(rows: np.ndarray) -> np.ndarray:
-    """Return the distinct rows of ``rows``, sorted (numerically for one word)."""
+    """Return the distinct rows of ``rows``, sorted (see ``sorted_unique_hashed``)."""
+    return sorted_unique_hashed(rows)[0]
+
+
+def sorted_unique_hashed(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return the distinct rows of ``rows``, sorted, and their hashes (``None`` for one word).
+
+    One word: numerically. Several words: by ``row_hash``, rows with equal hashes
+    ordered lexicographically, so duplicates are always adjacent (exact, whatever collides).
+    """
     k = rows.shape[1]
-    if rows.shape[0] <= 1:
-        return rows
     if k == 1:
+        if rows.shape[0] <= 1:
+            return rows, None
         a = np.sort(rows.reshape(-1))
         keep = np.empty(a.shape[0], dtype=bool)
         keep[0] = True
         np.not_equal(a[1:], a[:-1], out=keep[1:])
-        return a[keep].reshape(-1, 1)
-    v = np.sort(_as_void(rows))
-    s = v.view(_U64).reshape(-1, k)
-    keep = np.empty(s.shape[0], dtype=bool)
-    keep[0] = True
-    np.any(s[1:] != s[:-1], axis=1, out=keep[1:])
-    return s[keep]
+        return np.compress(keep, a).reshape(-1, 1), None
+    h = row_hash(rows)
+    if rows.shape[0] <= 1:
+        return rows, h
+    order = np.argsort(h)
+    hs = np.take(h, order)
+    rs = _take(rows, order)
+    same = hs[1:] == hs[:-1]
+    differ = rows_differ(rs[1:], rs[:-1])
+    clash = same & differ
+    if clash.any():
+        _sort_colliding(hs, rs, clash)
+        differ = rows_differ(rs[1:], rs[:-1])
+    keep = np.ones(rs.shape[0], dtype=bool)
+    keep[1:] = ~(same & ~differ)
+    return _select(rs, keep), np.compress(keep, hs)
+
+
+def _merge(a: np.ndarray, b: np.ndarray, pos_a: np.ndarray, pos_b: np.ndarray) -> np.ndarray:
+    """Interleave ``a`` and ``b`` so that ``a[i]`` lands at ``pos_a[i]`` and ``b[j]`` at ``pos_b[j]``.
+
+    Rows are scattered through a void view (one element per row), much faster than
+    boolean or two-dimensional fancy assignment.
+    """
+    out = np.empty((a.shape[0] + b.shape[0], *a.shape[1:]), dtype=a.dtype)
+    if a.ndim == 1:
+        out[pos_a] = a
+        out[pos_b] = b
+        return out
+    row = np.dtype((np.void, a.dtype.itemsize * a.shape[1]))
+    view = out.view(row).reshape(-1)
+    view[pos_a] = np.ascontiguousarray(a).view(row).reshape(-1)
+    view[pos_b] = np.ascontiguousarray(b).view(row).reshape(-1)
+    return out
 
 
 class Visited:
-    """The visited set: sorted runs of packed states, merged like a binary counter."""
+    """The visited set: sorted runs of packed states, merged linearly like a binary counter.
+
+    With several words a run is sorted by ``row_hash`` and keeps the rows beside the hashes;
+    membership compares whole rows, so a hash collision never merges two states.
+    """
 
     def __init__(self, words: int) -> None:
         self.words = words
-        self.runs: list[np.ndarray] = []
+        self.runs: list[tuple[np.ndarray, np.ndarray | None]] = []
         self.size = 0
 
-    def _key(self, rows: np.ndarray) -> np.ndarray:
-        return rows.reshape(-1) if self.words == 1 else _as_void(rows)
-
-    def contains(self, rows: np.ndarray) -> np.ndarray:
-        """Return a boolean mask: which of the sorted distinct ``rows`` are visited."""
+    def contains(self, rows: np.ndarray, hashes: np.ndarray | None = None) -> np.ndarray:
+        """Return a boolean mask: which of the ``rows`` (as ``sorted_unique`` returns them) are visited."""
         found = np.zeros(rows.shape[0], dtype=bool)
         if not self.runs or rows.shape[0] == 0:
             return found
-        keys = self._key(rows)
-        for run in self.runs:
-            pos = np.searchsorted(run, keys)
+        if self.words == 1:
+            keys = rows.reshape(-1)
+            for run, _ in self.runs:
+                pos = np.searchsorted(run, keys)
+                np.minimum(pos, run.shape[0] - 1, out=pos)
+                found |= np.take(run, pos) == keys
+            return found
+        h = row_hash(rows) if hashes is None else hashes
+        for run, run_rows in self.runs:
+            assert run_rows is not None
+            pos = np.searchsorted(run, h)
             np.minimum(pos, run.shape[0] - 1, out=pos)
-            found |= run[pos] == keys
+            match = np.take(run, pos) == h
+            same = match & ~rows_differ(_take(run_rows, pos), rows)
+            found |= same
+            for i in np.flatnonzero(match & ~same).tolist():  # a collision: scan the run of equal hashes
+                j = int(pos[i]) + 1
+                while j < run.shape[0] and run[j] == h[i]:
+                    if np.array_equal(run_rows[j], rows[i]):
+                        found[i] = True
+                        break
+                    j += 1
         return found
 
-    def add(self, rows: np.ndarray) -> None:
-        """Add sorted distinct rows that are not yet visited."""
+    def add(self, rows: np.ndarray, hashes: np.ndarray | None = None) -> None:
+        """Add rows (as ``sorted_unique`` returns them) that are not yet visited."""
         if rows.shape[0] == 0:
             return
-        self.runs.append(self._key(rows).copy())
+        if self.words == 1:
+            self.runs.append((rows.reshape(-1).copy(), None))
+        else:
+            self.runs.append((row_hash(rows) if hashes is None else hashes, rows.copy()))
         self.size += rows.shape[0]
-        while len(self.runs) >= 2 and self.runs[-2].shape[0] <= 2 * self.runs[-1].shape[0]:
-            b = self.runs.pop()
-            a = self.runs.pop()
-            merged = np.concatenate([a, b])
-            merged.sort()
-            self.runs.append(merged)
+        while len(self.runs) >= 2 and self.runs[-2][0].shape[0] <= 2 * self.runs[-1][0].shape[0]:
+            b, b_rows = self.runs.pop()
+            a, a_rows = self.runs.pop()
+            if a_rows is None or b_rows is None:
+                merged = np.concatenate([a, b])
+                merged.sort()  # two sorted runs: numpy's (SIMD) sort is faster than a scatter merge here
+                self.runs.append((merged, None))
+                continue
+            # disjoint sorted runs: each element's place is its index plus the smaller ones of the other
+            pos_b = np.searchsorted(a, b)
+            pos_b += np.arange(b.shape[0])
+            pos_a = np.searchsorted(b, a)
+            pos_a += np.arange(a.shape[0])
+            self.runs.append((_merge(a, b, pos_a, pos_b), _merge(a_rows, b_rows, pos_a, pos_b)))
 
     @property
     def nbytes(self) -> int:
-        return 8 * self.words * self.size
+        return 8 * (self.words + (1 if self.words > 1 else 0)) * self.size
 
 
 @dataclass(frozen=True, slots=True)
@@ -1386,6 +1549,7 @@ class Search:
         self.peak_bytes = 0
         self.batch_bytes = 0
         self.truncated_depth = False
+        self.new_hashes: np.ndarray | None = None
 
     # -- the main loop ---------------------------------------------------------------
 
@@ -1452,10 +1616,12 @@ class Search:
                 avg_out = 0.7 * avg_out + 0.3 * max(1.0, out_edges / rows.shape[0])
             if new.shape[0]:
                 room = self.max_states - self.states
+                hashes = self.new_hashes
                 if new.shape[0] > room:
                     new = new[:room]
+                    hashes = hashes[:room] if hashes is not None else None
                     self.complete, self.reason = False, "max-states"
-                nb = self._admit(new, (b, c_lo, c_hi), batch.depth + 1)
+                nb = self._admit(new, (b, c_lo, c_hi), batch.depth + 1, hashes)
                 if new.shape[0]:
                     pending.append((nb, 0, new.shape[0]))
                 if self.reason == "max-states":
@@ -1492,10 +1658,12 @@ class Search:
             return True
         return bool(self.stop_at_sink and self.sinks)
 
-    def _admit(self, rows: np.ndarray, parent: tuple[int, int, int] | None, depth: int) -> int:
+    def _admit(
+        self, rows: np.ndarray, parent: tuple[int, int, int] | None, depth: int, hashes: np.ndarray | None = None
+    ) -> int:
         index = len(self.batches)
         self.batches.append(_Batch(rows, parent, depth))
-        self.visited.add(rows)
+        self.visited.add(rows, hashes)
         self.states += rows.shape[0]
         self.depth = max(self.depth, depth)
         if self.goal is not None and self.goal_hit is None and rows.shape[0]:
@@ -1515,8 +1683,9 @@ class Search:
         outs: list[np.ndarray] = []
         log_edges = self.edge_log is not None and (self.keep_graph or self.logged_edges <= SCC_EDGE_LIMIT)
         count = 0
+        columns = word_columns(rows)
         for ct in self.transitions:
-            idx, succ, cols = ct.fire(rows, self.fields)
+            idx, succ, cols = ct.fire(rows, self.fields, columns)
             if idx.size == 0:
                 continue
             count += idx.size
@@ -1526,10 +1695,7 @@ class Search:
                 if ct.nonzero:
                     moved[idx] = True
             else:
-                if words == 1:
-                    diff = succ[:, 0] != rows[idx, 0]
-                else:
-                    diff = np.any(succ != rows[idx], axis=1)
+                diff = rows_differ(succ, _take(rows, idx))
                 if ct.moves is not None:
                     diff |= ct.moves(cols if cols is not None else Columns(rows[idx], self.fields))
                 moved[idx[diff]] = True
@@ -1570,9 +1736,10 @@ class Search:
                     self.deadlocks.extend(_Hit(b, lo + int(i)) for i in dead[:room])
         if not outs:
             return np.zeros((0, words), dtype=_U64), count
-        cand = sorted_unique(outs[0] if len(outs) == 1 else np.concatenate(outs))
-        new = cand[~self.visited.contains(cand)]
-        return new, count
+        cand, hashes = sorted_unique_hashed(outs[0] if len(outs) == 1 else np.concatenate(outs))
+        fresh = ~self.visited.contains(cand, hashes)
+        self.new_hashes = np.compress(fresh, hashes) if hashes is not None else None
+        return _select(cand, fresh), count
 
     # -- afterwards -------------------------------------------------------------------
 
@@ -1612,11 +1779,14 @@ class Search:
                 idx, succ, _ = ct.fire(pred, self.fields)
                 if idx.size == 0 or not np.array_equal(succ[0], target):
                     continue
-                keys = parents.reshape(-1) if self.system.words == 1 else _as_void(parents)
-                key = pred.reshape(-1) if self.system.words == 1 else _as_void(pred)
-                pos = int(np.searchsorted(keys, key)[0])
-                if pos < parents.shape[0] and np.array_equal(parents[pos], pred[0]):
-                    return pos, ct.index
+                if self.system.words == 1:
+                    pos = int(np.searchsorted(parents[:, 0], pred[0, 0]))
+                    if pos < parents.shape[0] and parents[pos, 0] == pred[0, 0]:
+                        return pos, ct.index
+                else:
+                    hit = np.flatnonzero(np.all(parents == pred, axis=1))
+                    if hit.size:
+                        return int(hit[0]), ct.index
                 continue
             idx, succ, _ = ct.fire(parents, self.fields)
             if idx.size == 0:
