@@ -94,6 +94,8 @@ MAX_WITNESSES = 20
 SCC_EDGE_LIMIT = 2_000_000
 #: Successors generated per chunk, which bounds the temporary memory.
 CHUNK_SUCCESSORS = 4_000_000
+#: The smallest chunk of states expanded at once.
+MIN_CHUNK = 1024
 #: Joint edges one label may give before lowering refuses.
 MAX_COMBINATIONS = 100_000
 #: Seconds between two progress reports.
@@ -1419,8 +1421,9 @@ class Visited:
                 merged.sort()  # two sorted runs: numpy's (SIMD) sort is faster than a scatter merge here
                 self.runs.append((merged, None))
                 continue
-            # disjoint sorted runs: each element's place is its index plus the smaller ones of the other
-            pos_b = np.searchsorted(a, b)
+            # each element's place is its index plus the elements of the other run before it; equal
+            # hashes (different states) put a's first, so the positions never clash
+            pos_b = np.searchsorted(a, b, side="right")
             pos_b += np.arange(b.shape[0])
             pos_a = np.searchsorted(b, a)
             pos_a += np.arange(a.shape[0])
@@ -1589,7 +1592,7 @@ class Search:
                 if not pending:
                     break
                 b, lo, hi = pending[-1]
-            chunk = max(1024, int(CHUNK_SUCCESSORS / avg_out))
+            chunk = max(MIN_CHUNK, int(CHUNK_SUCCESSORS / avg_out))
             if self.order == "bfs":
                 take_hi = min(hi, lo + chunk)
                 if take_hi < hi:

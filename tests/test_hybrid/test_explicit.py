@@ -7,6 +7,7 @@ from collections import deque
 from fractions import Fraction
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -548,3 +549,71 @@ def test_unknown_options_are_errors() -> None:
         explicit.explore(m3(2), order="sideways")
     with pytest.raises(AnalysisError):
         explicit.explore(m3(2), symmetry="maybe")
+
+
+def m3_messages(n: int) -> Network:
+    """M3 where each robot broadcasts "ready" and counts the announcements it receives."""
+    chan = Channel("ready", VarKind.BOOL, broadcast=True)
+    autos = []
+    for i in range(1, n + 1):
+        r = f"robot[{i}]"
+        got, flag = Var(f"{r}.got"), f"{r}.flag"
+        variables = (
+            Variable(f"{r}.got", VarKind.INT, Fraction(0), Fraction(0), Fraction(0), Fraction(n)),
+            Variable(flag, VarKind.BOOL, False, False),
+        )
+        count = (Receive("ready", flag), Assign(f"{r}.got", Binary("+", got, Const(1))))
+        edges = (
+            Edge("Dock", "Wait", actions=(Send("ready", Const(True)),)),
+            Edge("Dock", "Dock", Available("ready", r), count),
+            Edge("Wait", "Wait", Available("ready", r), count),
+            Edge("Wait", "Transport", Compare("==", got, Const(n - 1)), label="all_ready"),
+            Edge("Transport", "Lost", actions=(Assign(f"{r}.got", Const(0)),)),
+            Edge("Lost", "Dock", label="all_lost"),
+        )
+        modes = tuple(Mode(m) for m in ("Dock", "Wait", "Transport", "Lost"))
+        autos.append(Automaton(r, variables, modes, edges, "Dock", "Pusher", (Fraction(i),)))
+    return Network(tuple(autos), (chan,))
+
+
+def test_message_model_matches_brute_force() -> None:
+    """A mid-sized model with broadcasts, counters and several words per state agrees with the reference."""
+    net = m3_messages(6)
+    ref, (states, edges, sinks, deadlocks), got = _run_both(net)
+    assert got.states == len(states) > 4_000 and got.edges == edges
+    assert (got.sink_count, got.deadlock_count) == (len(sinks), len(deadlocks))
+
+
+def test_small_chunks_and_wide_states(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Levels split into many small chunks and two-word states give the same exploration."""
+    net = m3_messages(8)
+    assert explicit.Lowering(net, False).system().words == 2
+    whole = explicit.explore(net, symmetry="off")
+    monkeypatch.setattr(explicit, "MIN_CHUNK", 64)
+    monkeypatch.setattr(explicit, "CHUNK_SUCCESSORS", 1000)
+    chunked = explicit.explore(net, symmetry="off")
+    assert (chunked.states, chunked.edges, chunked.depth) == (whole.states, whole.edges, whole.depth)
+    prop = Property("all", PropertyKind.REACHABLE, BoolOp("and", tuple(InMode(f"robot[{i}]", "Lost") for i in range(1, 9))))
+    r = explicit.check_property(net, prop, symmetry="off")
+    assert r.status is Status.HOLDS and r.trace is not None and len(r.trace) == 1 + 8 + 8 * 7 + 1 + 8
+
+
+def test_hash_collisions_stay_exact(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a hash that collides all the time, multi-word deduplication is still exact."""
+    autos = []
+    for i in range(40):
+        edges = (Edge("a", "b", label="go"), Edge("b", "c"), Edge("c", "a", label="back")) if i < 3 else (
+            Edge("a", "b", label="go"), Edge("b", "c", label="next"), Edge("c", "a", label="back"))
+        autos.append(Automaton(f"x{i}", (), tuple(Mode(m) for m in "abc"), edges, "a"))
+    net = Network(tuple(autos))
+    honest = explicit.explore(net, mode_only=True, symmetry="off")
+    monkeypatch.setattr(explicit, "row_hash", lambda rows: rows[:, 0] & explicit._U64(1))
+    colliding = explicit.explore(net, mode_only=True, symmetry="off")
+    assert (colliding.states, colliding.edges) == (honest.states, honest.edges) == (len(explore_modes(net).modes), colliding.edges)
+    rows = explicit.sorted_unique(np.array([[1, 2], [9, 2], [1, 2], [1, 3], [9, 2], [3, 3]], dtype=np.uint64))
+    assert sorted(map(tuple, rows.tolist())) == [(1, 2), (1, 3), (3, 3), (9, 2)]
+    visited = explicit.Visited(2)
+    visited.add(rows)
+    probe = explicit.sorted_unique(np.array([[1, 3], [5, 3], [9, 2]], dtype=np.uint64))
+    assert dict(zip(map(tuple, probe.tolist()), visited.contains(probe).tolist())) == {
+        (1, 3): True, (5, 3): False, (9, 2): True}
