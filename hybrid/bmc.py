@@ -24,10 +24,10 @@ import itertools
 import logging
 import math
 import time as _time
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any, Union
+from typing import Any
 
 from hybrid.errors import AnalysisError, HybridError
 from hybrid.expr import (
@@ -57,7 +57,6 @@ from hybrid.model import (
     Assign,
     Automaton,
     Delivery,
-    Edge,
     Network,
     Property,
     PropertyKind,
@@ -277,9 +276,13 @@ def _replace(expr: Expr, target: Expr, replacement: Expr) -> Expr:
     if isinstance(expr, Unary):
         return Unary(expr.op, _replace(expr.operand, target, replacement))
     if isinstance(expr, Binary):
-        return Binary(expr.op, _replace(expr.left, target, replacement), _replace(expr.right, target, replacement))
+        return Binary(
+            expr.op, _replace(expr.left, target, replacement), _replace(expr.right, target, replacement)
+        )
     if isinstance(expr, Compare):
-        return Compare(expr.op, _replace(expr.left, target, replacement), _replace(expr.right, target, replacement))
+        return Compare(
+            expr.op, _replace(expr.left, target, replacement), _replace(expr.right, target, replacement)
+        )
     if isinstance(expr, BoolOp):
         return BoolOp(expr.op, tuple(_replace(o, target, replacement) for o in expr.operands))
     if isinstance(expr, Ite):
@@ -494,13 +497,17 @@ class _Info:
         for (i, mode), inv in self.invariants.items():
             flows = [self.flows[(i, mode, x)] for x in self.continuous[i]]
             straight = all(f.kind in ("const", "rect") for f in flows)
-            if straight and not (inv.linear and (inv.pieces is not None and (len(inv.pieces) <= 1 or inv.separated))):
+            if straight and not (
+                inv.linear and (inv.pieces is not None and (len(inv.pieces) <= 1 or inv.separated))
+            ):
                 self.overapprox.add("nonconvex-overapprox")
         #: For urgent jumps whose guards read continuous variables: the exact split
         #: (numeric guard pieces and constant rates), or None when over-approximated.
         self.urgent_split: dict[int, _UrgentSplit | None] = {}
         for j, combo in enumerate(self.combos):
-            if combo.urgent and any(self._reads_continuous(self.automata[ai].edges[ei].guard) for ai, ei in combo.parts):
+            if combo.urgent and any(
+                self._reads_continuous(self.automata[ai].edges[ei].guard) for ai, ei in combo.parts
+            ):
                 split = self._urgent_split(combo)
                 self.urgent_split[j] = split
                 if split is None:
@@ -1017,7 +1024,7 @@ class _TF:
         return result
 
 
-Tri = Union[bool, None]
+Tri = bool | None
 
 
 def _tri_and(values: Iterable[Tri]) -> Tri:
@@ -1086,7 +1093,7 @@ class _Eval(ExprWalker[Any]):
         v = self.walk(expr)
         if isinstance(v, _TF):
             raise _Inconclusive(f"'{pretty(expr)}' is not a condition")
-        return v
+        return v  # type: ignore[no-any-return]
 
     def _iv(self, tf: _TF) -> _Iv:
         return tf.enclose(self.t1, self.t2)
@@ -1293,15 +1300,20 @@ class Unrolling:
                 kind = VarKind.REAL if v.kind is VarKind.CLOCK else v.kind
                 env[v.name] = self._declare(at_step(v.name, suffix), kind)
             env[TIME] = self._declare(at_step(TIME, suffix), VarKind.REAL)
-            modes = tuple(self._declare(at_step(f"{a.name}#mode", suffix), VarKind.INT) for a in info.automata)
+            modes = tuple(
+                self._declare(at_step(f"{a.name}#mode", suffix), VarKind.INT) for a in info.automata
+            )
             queues = {}
             for q in info.queues:
                 length = self._declare(at_step(f"{q.key}#len", suffix), VarKind.INT)
-                values = tuple(self._declare(at_step(f"{q.key}#{i}", suffix), q.kind) for i in range(q.capacity))
+                values = tuple(
+                    self._declare(at_step(f"{q.key}#{i}", suffix), q.kind) for i in range(q.capacity)
+                )
                 dues: tuple[Expr, ...] = ()
                 if q.delayed:
                     dues = tuple(
-                        self._declare(at_step(f"{q.key}#due{i}", suffix), VarKind.REAL) for i in range(q.capacity)
+                        self._declare(at_step(f"{q.key}#due{i}", suffix), VarKind.REAL)
+                        for i in range(q.capacity)
                     )
                 queues[q.key] = _QState(length, values, dues)
             point = _Point(env, modes, queues)
@@ -1358,7 +1370,9 @@ class Unrolling:
         for q in info.queues:
             qs = pt.queues[q.key]
             if q.delayed:
-                cons.append(_implies(Compare(">=", qs.length, _c(1)), Compare("<=", pt.env[TIME], qs.dues[0])))
+                cons.append(
+                    _implies(Compare(">=", qs.length, _c(1)), Compare("<=", pt.env[TIME], qs.dues[0]))
+                )
                 if q.max_delay is not None:
                     for i in range(q.capacity):
                         cons.append(
@@ -1388,7 +1402,9 @@ class Unrolling:
                     cons.append(_implies(empty, _eq(qs.dues[i], ZERO)))
                     if i + 1 < q.capacity:
                         cons.append(
-                            _implies(Compare(">=", qs.length, _c(i + 2)), Compare("<=", qs.dues[i], qs.dues[i + 1]))
+                            _implies(
+                                Compare(">=", qs.length, _c(i + 2)), Compare("<=", qs.dues[i], qs.dues[i + 1])
+                            )
                         )
         if info.semantics == "standard":
             cons.extend(self._invariants_hold(pt))
@@ -1414,9 +1430,9 @@ class Unrolling:
             if v.kind is VarKind.BOOL:
                 cons.append(_eq(x, Const(bool(v.initial_low))))
             elif v.initial_low == v.initial_high:
-                cons.append(_eq(x, _c(v.initial_low)))  # type: ignore[arg-type]
+                cons.append(_eq(x, _c(v.initial_low)))
             else:
-                cons.append(Compare(">=", x, _c(v.initial_low)))  # type: ignore[arg-type]
+                cons.append(Compare(">=", x, _c(v.initial_low)))
                 cons.append(Compare("<=", x, _c(v.initial_high)))  # type: ignore[arg-type]
         for q in self.info.queues:
             cons.append(_eq(pt.queues[q.key].length, ZERO))
@@ -1483,6 +1499,7 @@ class Unrolling:
                                 for i in reversed(range(q.capacity)):
                                     later = _ite(Compare(">=", qs.dues[i], now), qs.dues[i], now)
                                     due = _ite(_eq(qs.length, _c(i + 1)), later, due)
+                        dues: tuple[Expr, ...]
                         if q.capacity == 1:
                             values: tuple[Expr, ...] = (value,)
                             dues = (due,) if q.delayed else ()
@@ -1490,12 +1507,17 @@ class Unrolling:
                             values = tuple(
                                 _ite(_eq(qs.length, _c(i)), value, qs.values[i]) for i in range(q.capacity)
                             )
-                            dues = tuple(_ite(_eq(qs.length, _c(i)), due, qs.dues[i]) for i in range(q.capacity)) if q.delayed else ()
+                            dues = (
+                                tuple(_ite(_eq(qs.length, _c(i)), due, qs.dues[i]) for i in range(q.capacity))
+                                if q.delayed
+                                else ()
+                            )
                         queues[q.key] = _QState(_add(qs.length, _c(1)), values, dues)
                 else:
-                    q = info.queue(act.channel, a.name)
-                    if q is None:
+                    rq = info.queue(act.channel, a.name)
+                    if rq is None:
                         raise AnalysisError(f"'{a.name}' receives on '{act.channel}' but has no queue there")
+                    q = rq
                     qs = queues[q.key]
                     cond.append(self._avail(q, qs, now))
                     env[act.variable] = qs.values[0]
@@ -1539,7 +1561,7 @@ class Unrolling:
     def urgent_enabled(self, p: int) -> Expr:
         """A jump with an urgent edge is enabled at state ``p`` (time cannot pass)."""
         conds = self.conditions(p)
-        return disjoin(*(c for c, combo in zip(conds, self.info.combos) if combo.urgent))
+        return disjoin(*(c for c, combo in zip(conds, self.info.combos, strict=True) if combo.urgent))
 
     def _jump(self, k: int) -> list[Expr]:
         info = self.info
@@ -1655,7 +1677,11 @@ class Unrolling:
                 for x in info.continuous[i]:
                     f = info.flows[(i, m.name, x)]
                     if f.kind == "affine" and f.grid:
-                        cons.append(_implies(self._mode_is(pre, i, m.name), self._grid(f, pre.env[x], post.env[x], d, pre)))
+                        cons.append(
+                            _implies(
+                                self._mode_is(pre, i, m.name), self._grid(f, pre.env[x], post.env[x], d, pre)
+                            )
+                        )
         return cons
 
     def refine(self) -> bool:
@@ -1716,7 +1742,9 @@ class Unrolling:
         for q in info.queues:
             qs = pre.queues[q.key]
             if q.delayed:
-                cons.append(_implies(Compare(">=", qs.length, _c(1)), Compare("<=", post.env[TIME], qs.dues[0])))
+                cons.append(
+                    _implies(Compare(">=", qs.length, _c(1)), Compare("<=", post.env[TIME], qs.dues[0]))
+                )
             else:
                 cons.append(_implies(pos, _eq(qs.length, ZERO)))
         return cons
@@ -1772,14 +1800,18 @@ class Unrolling:
                 opts.add(Fraction(0))
             options.append(sorted(opts))
         if math.prod(len(o) for o in options) <= 64:
-            return [dict(zip((x for x, _ in rect), combo)) for combo in itertools.product(*options)]
+            return [
+                dict(zip((x for x, _ in rect), combo, strict=True)) for combo in itertools.product(*options)
+            ]
         fixed = []
         for pick in (0, -1):
-            fixed.append({x: o[pick] for (x, _), o in zip(rect, options)})
+            fixed.append({x: o[pick] for (x, _), o in zip(rect, options, strict=True)})
         fixed.append({x: (f.lo + f.hi) / 2 for x, f in rect})  # type: ignore[operator]
         return fixed
 
-    def _rate(self, i: int, mode: str, v: str, choice: Mapping[str, Fraction], pt: _Point) -> tuple[Expr, str]:
+    def _rate(
+        self, i: int, mode: str, v: str, choice: Mapping[str, Fraction], pt: _Point
+    ) -> tuple[Expr, str]:
         """The rate of ``v`` at a state: (term, ``straight`` | ``affine`` | ``unknown``)."""
         if v == TIME:
             return _c(1), "straight"
@@ -1796,7 +1828,9 @@ class Unrolling:
             return _scale(f.a, _sub(pt.env[v], self.at(f.star, pt))), "affine"
         return ZERO, "unknown"
 
-    def _atom_continues(self, atom: Expr, i: int, mode: str, choice: Mapping[str, Fraction], pt: _Point) -> Expr:
+    def _atom_continues(
+        self, atom: Expr, i: int, mode: str, choice: Mapping[str, Fraction], pt: _Point
+    ) -> Expr:
         """An under-approximation of: ``atom`` keeps holding for some small positive time."""
         info = self.info
         if not info.numeric(atom):
@@ -2003,7 +2037,9 @@ def _py(value: Any) -> Fraction | float | bool:
 class _Replay:
     """Replay a candidate run step by step; on success hold the confirmed states."""
 
-    def __init__(self, u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr | None = None) -> None:
+    def __init__(
+        self, u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr | None = None
+    ) -> None:
         self.u = u
         self.info = u.info
         self.cand = cand
@@ -2119,9 +2155,10 @@ class _Replay:
                         st.msgs[mid] = (q, value, p)
                         st.queues[q.key].append(mid)
                 else:
-                    q = info.queue(act.channel, a.name)
-                    if q is None or not st.queues[q.key]:
+                    rq = info.queue(act.channel, a.name)
+                    if rq is None or not st.queues[rq.key]:
                         raise _Reject(f"no message for '{a.name}' on '{act.channel}'")
+                    q = rq
                     head = st.queues[q.key][0]
                     if q.delayed:
                         if not self.cand.available[p - 1].get(q.key, False):
@@ -2194,7 +2231,8 @@ class _Replay:
                     env[x] = _TF(star, _Iv.point(0), ((f.a, x0 - star),))
                 else:
                     a = info.automata[i]
-                    msg = f"no closed form for the flow of '{x}' in {a.name}.{mode} ('{pretty(f.rate or ZERO)}')"
+                    rate = pretty(f.rate or ZERO)
+                    msg = f"no closed form for the flow of '{x}' in {a.name}.{mode} ('{rate}')"
                     raise _Unsupported(msg)
         env[TIME] = _TF(st.values[TIME], _Iv.point(1))
         return env, straight
@@ -2236,10 +2274,21 @@ class _Replay:
                     near = _rd(t.mid * (1 + sign * delta))
                     options.append(_Option(_TP(_Iv.point(near)), (), f"near pin {x}"))
             options.append(_Option(_TP(t, ((f.a, ratio),)), ((x, _Iv.point(target)),), f"pin {x}"))
-        for delta in (Fraction(1, 10**9), Fraction(1, 10**6), Fraction(1, 10**4), Fraction(1, 10**3),
-                      Fraction(1, 100), Fraction(1, 20), Fraction(1, 10), Fraction(1, 4), Fraction(1, 2)):
+        for delta in (
+            Fraction(1, 10**9),
+            Fraction(1, 10**6),
+            Fraction(1, 10**4),
+            Fraction(1, 10**3),
+            Fraction(1, 100),
+            Fraction(1, 20),
+            Fraction(1, 10),
+            Fraction(1, 4),
+            Fraction(1, 2),
+        ):
             for sign in (1, -1):
-                options.append(_Option(_TP(_Iv.point(d_c * (1 + sign * delta))), (), f"dwell {1 + sign * delta}"))
+                options.append(
+                    _Option(_TP(_Iv.point(d_c * (1 + sign * delta))), (), f"dwell {1 + sign * delta}")
+                )
         return options
 
     def _holds_throughout(self, expr: Expr, env: Mapping[str, Any], st: _RState, p: int, end: _TP) -> Tri:
@@ -2328,7 +2377,11 @@ class _Replay:
             own = [x for x in info.continuous[i]]
             lines = all(info.flows[(i, mode.name, x)].kind in ("const", "rect") for x in own)
             verdict: Tri = None
-            if lines and end.t.is_point and not (info.numeric(mode.invariant) and self._reads_other(i, mode.invariant)):
+            if (
+                lines
+                and end.t.is_point
+                and not (info.numeric(mode.invariant) and self._reads_other(i, mode.invariant))
+            ):
                 verdict = self._exact_throughout(mode.invariant, env, st, end.t.lo)
             if verdict is None:
                 verdict = self._holds_throughout(mode.invariant, env, st, p, end)
@@ -2464,7 +2517,7 @@ class _Replay:
         if True in urgent:
             return False
         result: Tri = None if None in urgent else True
-        for i, a in enumerate(info.automata):
+        for i in range(len(info.automata)):
             inv = info.invariants[(i, st.modes[i])]
             if inv.expr == TRUE:
                 continue
@@ -2639,11 +2692,24 @@ class _Replay:
                 continue
             combo = info.combos[self.cand.jumps[k]]
             edges = tuple(
-                (info.automata[ai].name, info.automata[ai].edges[ei].source, info.automata[ai].edges[ei].target)
+                (
+                    info.automata[ai].name,
+                    info.automata[ai].edges[ei].source,
+                    info.automata[ai].edges[ei].target,
+                )
                 for ai, ei in combo.parts
             )
             steps.append(
-                TraceStep(mode, valuation, dwell, edges, combo.label, tuple(st.sent_log), tuple(st.recv_log), channels)
+                TraceStep(
+                    mode,
+                    valuation,
+                    dwell,
+                    edges,
+                    combo.label,
+                    tuple(st.sent_log),
+                    tuple(st.recv_log),
+                    channels,
+                )
             )
         return Trace(tuple(steps))
 
@@ -2655,7 +2721,7 @@ def _trust(u: Unrolling, cand: _Candidate) -> Trace:
     for p in range(cand.last + 1):
         if p % 2 == 1 and p != cand.last:
             continue
-        mode = tuple(zip((a.name for a in info.automata), cand.modes[p]))
+        mode = tuple(zip((a.name for a in info.automata), cand.modes[p], strict=True))
         valuation = tuple((n, v) for n, v in cand.values[p].items() if n != TIME)
         channels = tuple((q.key, cand.queues[p][q.key]) for q in info.queues)
         if p == 0:
@@ -2733,9 +2799,13 @@ def _simulated(u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr 
     try:
         answer = replay(u.network, trace)
     except HybridError as exc:
-        return _Outcome(None, f"candidate run not confirmed: {why}; the simulator could not replay it ({exc})")
+        return _Outcome(
+            None, f"candidate run not confirmed: {why}; the simulator could not replay it ({exc})"
+        )
     if not answer.feasible:
-        return _Outcome(None, f"candidate run not confirmed: {why}; the simulator rejects it ({answer.reason})")
+        return _Outcome(
+            None, f"candidate run not confirmed: {why}; the simulator rejects it ({answer.reason})"
+        )
     last = trace.steps[-1]
     values = dict(last.valuation)
     values[TIME] = cand.values[cand.last][TIME]
@@ -2780,11 +2850,9 @@ def _induction(
             if left is not None and left <= 0:
                 return None
             limit = INDUCTION_SECONDS if left is None else min(INDUCTION_SECONDS, left)
-            u.ctx.push()
-            u.ctx.add(*(negate(bad(u, p)) for p in range(first, last)))
-            u.ctx.add(bad(u, last))
-            answer = u.ctx.check(timeout=limit)
-            u.ctx.pop()
+            lit = u.ctx.literal(at_step(f"#step{first}", j))
+            u.ctx.add(_implies(lit, conjoin(*(negate(bad(u, p)) for p in range(first, last)), bad(u, last))))
+            answer = u.ctx.check([lit], timeout=limit)
             if answer.status is not SmtStatus.UNSAT:
                 break
         else:
@@ -2854,7 +2922,9 @@ def check_property(
         )
 
     if depth is None:
-        return result(Status.UNKNOWN, "bounded model checking needs a bound: write `within K` or pass --bound")
+        return result(
+            Status.UNKNOWN, "bounded model checking needs a bound: write `within K` or pass --bound"
+        )
     predicate = prop.predicate
     if prop.kind is PropertyKind.DEADLOCK_FREE:
         goal: Expr | None = None
@@ -2880,22 +2950,21 @@ def check_property(
             if left is not None and left <= 0:
                 return result(Status.UNKNOWN, f"time-out after {timeout} s at depth {k}")
             u.extend(k)
-            u.ctx.push()
-            u.ctx.add(disjoin(bad(u, 2 * k), bad(u, 2 * k + 1)))
+            # An assumption literal per depth (faster than push/pop with Z3's incremental core).
+            goal_k = u.ctx.literal(at_step("#goal", k))
+            u.ctx.add(_implies(goal_k, disjoin(bad(u, 2 * k), bad(u, 2 * k + 1))))
             tries = 0
             while True:
-                answer = u.ctx.check(timeout=_remaining(deadline))
+                answer = u.ctx.check([goal_k], timeout=_remaining(deadline))
                 if answer.status is SmtStatus.UNSAT:
                     break
                 if answer.status is SmtStatus.UNKNOWN:
-                    u.ctx.pop()
                     details.append(("depth", k))
                     return result(Status.UNKNOWN, f"{answer.reason} at depth {k}")
                 at_end = u.ctx.value(bad(u, 2 * k))
                 cand = _read_candidate(u, 2 * k if at_end else 2 * k + 1)
                 outcome = _confirm(u, cand, goal, validate, where)
                 if outcome.trace is not None:
-                    u.ctx.pop()
                     details.append(("depth", k))
                     details.append(("validation", outcome.how))
                     if prop.kind is PropertyKind.REACHABLE:
@@ -2910,8 +2979,8 @@ def check_property(
                 tries += 1
                 if tries >= MAX_CANDIDATES or k == 0:
                     break
-                u.ctx.add(negate(conjoin(*(_eq(u.jump_var(j), _c(cand.jumps[j - 1])) for j in range(1, k + 1)))))
-            u.ctx.pop()
+                skeleton = conjoin(*(_eq(u.jump_var(j), _c(cand.jumps[j - 1])) for j in range(1, k + 1)))
+                u.ctx.add(_implies(goal_k, negate(skeleton)))
         details.append(("depth", depth))
         if pending is not None:
             return result(Status.UNKNOWN, f"no confirmed run within {depth} jumps; {pending}")
@@ -2979,7 +3048,16 @@ def reachable_states(
         terms = projection(2 * k)
         u.ctx.push()
         for values in raw:
-            u.ctx.add(negate(conjoin(*(_eq(t, Const(v) if isinstance(v, bool) else _c(v)) for t, v in zip(terms, values)))))
+            u.ctx.add(
+                negate(
+                    conjoin(
+                        *(
+                            _eq(t, Const(v) if isinstance(v, bool) else _c(v))
+                            for t, v in zip(terms, values, strict=True)
+                        )
+                    )
+                )
+            )
         while True:
             answer = u.ctx.check(timeout=_remaining(deadline))
             if answer.status is SmtStatus.UNSAT:
@@ -2990,7 +3068,16 @@ def reachable_states(
             values = tuple(u.ctx.value(t) for t in terms)
             raw.add(values)
             found.add(decode(values))
-            u.ctx.add(negate(conjoin(*(_eq(t, Const(v) if isinstance(v, bool) else _c(v)) for t, v in zip(terms, values)))))
+            u.ctx.add(
+                negate(
+                    conjoin(
+                        *(
+                            _eq(t, Const(v) if isinstance(v, bool) else _c(v))
+                            for t, v in zip(terms, values, strict=True)
+                        )
+                    )
+                )
+            )
         u.ctx.pop()
     return frozenset(found)
 

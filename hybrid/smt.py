@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
 
-import z3
+import z3  # type: ignore[import-untyped]
 
 from hybrid.errors import AnalysisError
 from hybrid.expr import (
@@ -138,7 +138,11 @@ class Z3Converter(ExprWalker[Any]):
             # Always real division: Z3's Int / Int is integer division.
             return _as_real(left) / _as_real(right)
         exponent = expr.right
-        if isinstance(exponent, Const) and not isinstance(exponent.value, bool) and exponent.value.denominator == 1:
+        if (
+            isinstance(exponent, Const)
+            and not isinstance(exponent.value, bool)
+            and exponent.value.denominator == 1
+        ):
             n = int(exponent.value)
             if 0 <= n <= 16:
                 result: Any = z3.RealVal(1)
@@ -272,10 +276,14 @@ class SmtContext:
     Parameters
     ----------
     rlimit : Z3's deterministic resource limit for each ``check`` (None: no limit).
+    arith_solver : Z3's ``smt.arith.solver``; 2 (the simplex-based solver) is an order of
+        magnitude faster than the default on BMC unrollings (see benchmarks/bench_bmc.py).
     """
 
-    def __init__(self, *, rlimit: int | None = None) -> None:
+    def __init__(self, *, rlimit: int | None = None, arith_solver: int | None = 2) -> None:
         self._solver = z3.Solver()
+        if arith_solver is not None:
+            self._solver.set("smt.arith.solver", arith_solver)
         self._vars: dict[str, Any] = {}
         self._kinds: dict[str, VarKind] = {}
         self._rlimit = rlimit
@@ -423,4 +431,3 @@ def check_formula(
     if answer.status is not SmtStatus.SAT:
         return answer.status, {}
     return answer.status, {name: ctx.value(Var(name)) for name in kinds}
-

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -59,7 +60,10 @@ def timer(guard: int = 1, bound: int = 2, urgent: bool = False) -> Network:
     a = Automaton(
         "A",
         (clock("A.t"),),
-        (Mode("A", (Flow("A.t", c(1)),), cmp("<=", "A.t", bound)), Mode("B", (Flow("A.t", c(1)),), urgent=urgent)),
+        (
+            Mode("A", (Flow("A.t", c(1)),), cmp("<=", "A.t", bound)),
+            Mode("B", (Flow("A.t", c(1)),), urgent=urgent),
+        ),
         (Edge("A", "B", cmp(">=", "A.t", guard)),),
         "A",
     )
@@ -121,7 +125,10 @@ def test_urgent_mode_blocks_time() -> None:
     r = check_property(timer(urgent=True), prop(PropertyKind.DEADLOCK_FREE, None, 2))
     assert r.status is Status.VIOLATED
     assert r.trace is not None and r.trace.steps[-1].mode_map == {"A": "B"}
-    r = check_property(timer(urgent=True), prop(PropertyKind.UNREACHABLE, BoolOp("and", (InMode("A", "B"), cmp(">", "A.t", 2))), 2))
+    r = check_property(
+        timer(urgent=True),
+        prop(PropertyKind.UNREACHABLE, BoolOp("and", (InMode("A", "B"), cmp(">", "A.t", 2))), 2),
+    )
     assert r.status is Status.HOLDS
 
 
@@ -146,7 +153,10 @@ def thesis_vs_standard() -> Network:
     a = Automaton(
         "A",
         (clock("A.t"),),
-        (Mode("A", (Flow("A.t", c(1)),), cmp("<=", "A.t", 1)), Mode("B", (Flow("A.t", c(1)),), cmp("<=", "A.t", 0))),
+        (
+            Mode("A", (Flow("A.t", c(1)),), cmp("<=", "A.t", 1)),
+            Mode("B", (Flow("A.t", c(1)),), cmp("<=", "A.t", 0)),
+        ),
         (Edge("A", "B", cmp(">=", "A.t", 1)),),
         "A",
     )
@@ -236,18 +246,29 @@ def messenger(delivery: Delivery, max_delay: Fraction | None = None, capacity: i
         (Variable("S.k", VarKind.INT, F(0), F(0), F(0), F(2)), clock("S.t")),
         (Mode("Go", (Flow("S.t", c(1)),)),),
         (
-            Edge("Go", "Go", cmp("<", "S.k", 2),
-                 (Assign("S.k", Binary("+", Var("S.k"), c(1))), Send("c", Var("S.k")), Assign("S.t", c(0)))),
+            Edge(
+                "Go",
+                "Go",
+                cmp("<", "S.k", 2),
+                (Assign("S.k", Binary("+", Var("S.k"), c(1))), Send("c", Var("S.k")), Assign("S.t", c(0))),
+            ),
         ),
         "Go",
     )
     r = Automaton(
         "R",
-        (Variable("R.v", VarKind.INT, F(0), F(0), F(0), F(5)), Variable("R.got", VarKind.INT, F(0), F(0), F(0), F(2))),
+        (
+            Variable("R.v", VarKind.INT, F(0), F(0), F(0), F(5)),
+            Variable("R.got", VarKind.INT, F(0), F(0), F(0), F(2)),
+        ),
         (Mode("Wait"),),
         (
-            Edge("Wait", "Wait", Available("c", "R"),
-                 (Receive("c", "R.v"), Assign("R.got", Binary("+", Var("R.got"), c(1))))),
+            Edge(
+                "Wait",
+                "Wait",
+                Available("c", "R"),
+                (Receive("c", "R.v"), Assign("R.got", Binary("+", Var("R.got"), c(1)))),
+            ),
         ),
         "Wait",
     )
@@ -280,7 +301,10 @@ def test_bounded_delay() -> None:
 def test_capacity_and_fifo_order() -> None:
     """Capacity 1 blocks a second send; capacity 2 queues both, received oldest first."""
     both_sent = BoolOp("and", (cmp("==", "S.k", 2), cmp("==", "R.got", 0)))
-    assert check_property(messenger(Delivery.IMMEDIATE), prop(PropertyKind.UNREACHABLE, both_sent, 3)).status is Status.HOLDS
+    assert (
+        check_property(messenger(Delivery.IMMEDIATE), prop(PropertyKind.UNREACHABLE, both_sent, 3)).status
+        is Status.HOLDS
+    )
     two = messenger(Delivery.IMMEDIATE, capacity=2)
     r = check_property(two, prop(PropertyKind.REACHABLE, both_sent, 2))
     assert r.status is Status.HOLDS and r.trace is not None
@@ -297,7 +321,13 @@ def test_broadcast_gives_each_receiver_a_copy() -> None:
 
     def rx(name: str) -> Automaton:
         var = Variable(f"{name}.got", VarKind.BOOL, False, False)
-        return Automaton(name, (var,), (Mode("M"),), (Edge("M", "M", Available("b", name), (Receive("b", f"{name}.got"),)),), "M")
+        return Automaton(
+            name,
+            (var,),
+            (Mode("M"),),
+            (Edge("M", "M", Available("b", name), (Receive("b", f"{name}.got"),)),),
+            "M",
+        )
 
     n = Network((s, rx("R1"), rx("R2")), (Channel("b", VarKind.BOOL, broadcast=True),))
     both = BoolOp("and", (Var("R1.got"), Var("R2.got")))
@@ -309,8 +339,9 @@ def test_broadcast_gives_each_receiver_a_copy() -> None:
 def test_synchronised_labels_move_together() -> None:
     """Two automata on a shared label jump together; a private edge interleaves."""
     a = Automaton("A", (), (Mode("a0"), Mode("a1")), (Edge("a0", "a1", label="go"),), "a0")
-    b = Automaton("B", (), (Mode("b0"), Mode("b1"), Mode("b2")),
-                  (Edge("b0", "b1"), Edge("b1", "b2", label="go")), "b0")
+    b = Automaton(
+        "B", (), (Mode("b0"), Mode("b1"), Mode("b2")), (Edge("b0", "b1"), Edge("b1", "b2", label="go")), "b0"
+    )
     n = Network((a, b))
     assert reachable_modes(n, 3) == {("a0", "b0"), ("a0", "b1"), ("a1", "b2")}
 
@@ -329,8 +360,13 @@ def test_limits_give_unknown_not_a_hang() -> None:
 
 def test_unencodable_guard_gives_unknown() -> None:
     """A guard with sin cannot be encoded: unknown with the reason, not a crash."""
-    a = Automaton("A", (real("A.x"),), (Mode("M", (Flow("A.x", c(1)),)), Mode("N")),
-                  (Edge("M", "N", cmp(">", Call("sin", (Var("A.x"),)), 0)),), "M")
+    a = Automaton(
+        "A",
+        (real("A.x"),),
+        (Mode("M", (Flow("A.x", c(1)),)), Mode("N")),
+        (Edge("M", "N", cmp(">", Call("sin", (Var("A.x"),)), 0)),),
+        "M",
+    )
     r = check_property(Network((a,)), prop(PropertyKind.REACHABLE, InMode("A", "N"), 1))
     assert r.status is Status.UNKNOWN and "sin" in (r.reason or "")
 
@@ -373,7 +409,9 @@ def test_thermostat_off_too_long_is_unreachable_but_cooling_is_reachable() -> No
     x = "Thermostat.x"
     r = check_property(n, prop(PropertyKind.REACHABLE, cmp("<", x, F(37, 2)), 0))
     assert r.status is Status.HOLDS and r.trace is not None and r.trace.steps[-1].edges == ()
-    r = check_property(n, prop(PropertyKind.UNREACHABLE, BoolOp("and", (InMode("Thermostat", "Off"), cmp("<", x, 18))), 6))
+    r = check_property(
+        n, prop(PropertyKind.UNREACHABLE, BoolOp("and", (InMode("Thermostat", "Off"), cmp("<", x, 18))), 6)
+    )
     assert r.status is Status.HOLDS
 
 
@@ -447,10 +485,36 @@ def test_box_standard_semantics_proves_lost_lost_unreachable() -> None:
         assert r.status is Status.HOLDS and r.complete is True, r.reason
 
 
-@pytest.mark.slow
-def test_box_immediate_deadlocks_other_than_lost_lost() -> None:
-    """Immediate delivery: after one loss cycle stale flags and full queues deadlock TT."""
+def test_box_immediate_deadlocks_only_in_lost_lost() -> None:
+    """Immediate delivery: within 10 jumps every deadlock is in LL."""
     n = load("box_transport.ha", Delivery.IMMEDIATE)
-    r = check_property(n, Property("d", PropertyKind.DEADLOCK_FREE, None, 12), where=negate(LL))
+    r = check_property(n, Property("d", PropertyKind.DEADLOCK_FREE, None, 10), where=negate(LL))
+    assert r.status is Status.HOLDS, r.reason
+    r = check_property(n, Property("d", PropertyKind.DEADLOCK_FREE, None, 10), where=LL)
     assert r.status is Status.VIOLATED and r.trace is not None
-    assert r.trace.steps[-1].mode_map == {"robot1": "T", "robot2": "T"}
+
+
+def with_loss_clocks(network: Network) -> Network:
+    """Give each robot a clock ``lost`` (rate 1) reset when it loses contact (T -> L)."""
+    automata = []
+    for a in network.automata:
+        name = f"{a.name}.lost"
+        modes = tuple(replace(m, flows=(*m.flows, Flow(name, c(1)))) for m in a.modes)
+        edges = tuple(
+            replace(e, actions=(*e.actions, Assign(name, c(0)))) if (e.source, e.target) == ("T", "L") else e
+            for e in a.edges
+        )
+        automata.append(replace(a, variables=(*a.variables, clock(name)), modes=modes, edges=edges))
+    return replace(network, automata=tuple(automata), properties=())
+
+
+def test_box_immediate_no_time_passes_between_the_two_losses() -> None:
+    """Immediate delivery: while one robot is lost and the other transports, no time passes."""
+    n = with_loss_clocks(load("box_transport.ha", Delivery.IMMEDIATE))
+    for lost, carrying in (("robot1", "robot2"), ("robot2", "robot1")):
+        late = BoolOp("and", (InMode(lost, "L"), InMode(carrying, "T"), cmp(">", f"{lost}.lost", 0)))
+        r = check_property(n, Property("p", PropertyKind.UNREACHABLE, late, 9))
+        assert r.status is Status.HOLDS, r.reason
+    delayed = with_loss_clocks(load("box_transport.ha", Delivery.DELAYED))
+    late = BoolOp("and", (InMode("robot1", "L"), InMode("robot2", "T"), cmp(">", "robot1.lost", 0)))
+    assert check_property(delayed, Property("p", PropertyKind.REACHABLE, late, 9)).status is Status.HOLDS

@@ -62,7 +62,9 @@ def discrete_networks(draw: st.DrawFn) -> Network:
         if broadcast and draw(st.booleans()):
             receiver_of[name] = list(range(n_aut))  # senders receive too, but not their own copies
         elif broadcast:
-            receiver_of[name] = draw(st.lists(st.integers(0, n_aut - 1), min_size=1, max_size=n_aut, unique=True))
+            receiver_of[name] = draw(
+                st.lists(st.integers(0, n_aut - 1), min_size=1, max_size=n_aut, unique=True)
+            )
         else:
             receiver_of[name] = [draw(st.integers(0, n_aut - 1))]
     automata = []
@@ -76,7 +78,11 @@ def discrete_networks(draw: st.DrawFn) -> Network:
             Variable(n, VarKind.INT, init_n, init_n, F(0), F(2)),
         )
         conditions: list[Expr] = [
-            TRUE, B, Unary("not", B), Compare("<", N, Const(F(2))), Compare("==", N, Const(F(0))),
+            TRUE,
+            B,
+            Unary("not", B),
+            Compare("<", N, Const(F(2))),
+            Compare("==", N, Const(F(0))),
             Compare(">=", N, Const(F(1))),
         ]
         mine = [c for c in channels if i in receiver_of[c.name]]
@@ -87,8 +93,11 @@ def discrete_networks(draw: st.DrawFn) -> Network:
             for m in range(k_modes)
         )
         actions: list[Action] = [
-            Assign(b, Unary("not", B)), Assign(b, Const(True)), Assign(n, Binary("+", N, Const(F(1)))),
-            Assign(n, Binary("-", N, Const(F(1)))), Assign(n, Const(F(0))),
+            Assign(b, Unary("not", B)),
+            Assign(b, Const(True)),
+            Assign(n, Binary("+", N, Const(F(1)))),
+            Assign(n, Binary("-", N, Const(F(1)))),
+            Assign(n, Const(F(0))),
         ]
         for c in channels:
             actions.append(Send(c.name, B if c.message_type is VarKind.BOOL else N))
@@ -118,7 +127,11 @@ def discrete_networks(draw: st.DrawFn) -> Network:
                 edges[j] = Edge(e.source, e.target, e.guard, (*e.actions, send), e.label, e.urgent)
         for c in mine:
             m = f"m{draw(st.integers(0, k_modes - 1))}"
-            edges.append(Edge(m, m, Available(c.name, a), (Receive(c.name, b if c.message_type is VarKind.BOOL else n),)))
+            edges.append(
+                Edge(
+                    m, m, Available(c.name, a), (Receive(c.name, b if c.message_type is VarKind.BOOL else n),)
+                )
+            )
         automata.append(Automaton(a, variables, modes, tuple(edges), "m0"))
     return Network(tuple(automata), tuple(channels))
 
@@ -138,7 +151,9 @@ def joint_jumps(network: Network) -> Iterator[tuple[tuple[int, Edge], ...]]:
     """Every joint jump: one edge per automaton having the label, or one unlabelled edge."""
     for label in sorted(network.labels):
         choices = [
-            [(i, e) for e in a.edges if e.label == label] for i, a in enumerate(network.automata) if label in a.alphabet
+            [(i, e) for e in a.edges if e.label == label]
+            for i, a in enumerate(network.automata)
+            if label in a.alphabet
         ]
         yield from itertools.product(*choices)
     for i, a in enumerate(network.automata):
@@ -228,7 +243,9 @@ def explore(network: Network, bound: int, semantics: str) -> set[Any]:
 def invariants_hold(network: Network, state: Any) -> bool:
     modes, valuation, _ = state
     names = {a.name: modes[i] for i, a in enumerate(network.automata)}
-    return all(evaluate(a.mode(modes[i]).invariant, dict(valuation), names) for i, a in enumerate(network.automata))
+    return all(
+        evaluate(a.mode(modes[i]).invariant, dict(valuation), names) for i, a in enumerate(network.automata)
+    )
 
 
 def is_deadlock(network: Network, state: Any, semantics: str) -> bool:
@@ -261,8 +278,9 @@ def test_deadlock_verdicts_equal_the_reference(network: Network, semantics: str)
     """deadlock-free within K is violated exactly when the search finds a deadlocked state."""
     states = explore(network, K, semantics)
     expected = any(is_deadlock(network, s, semantics) for s in states)
-    r = check_property(network, Property("d", PropertyKind.DEADLOCK_FREE, None, K), semantics=semantics,
-                       induction=False)
+    r = check_property(
+        network, Property("d", PropertyKind.DEADLOCK_FREE, None, K), semantics=semantics, induction=False
+    )
     assert r.status is (Status.VIOLATED if expected else Status.HOLDS), r.reason
     if expected:
         assert r.trace is not None
@@ -289,19 +307,48 @@ def timed_networks(draw: st.DrawFn) -> Network:
         for m in range(draw(st.integers(2, 3))):
             rate = F(draw(st.sampled_from([-1, 0, 1, 2])))
             bound = F(draw(st.integers(1, 3)))
-            inv = draw(st.sampled_from([TRUE, Compare("<=", Var(t), Const(bound)),
-                                        BoolOp("and", (Compare("<=", Var(t), Const(bound)), Compare(">=", Var(y), Const(F(-3)))))]))
+            inv = draw(
+                st.sampled_from(
+                    [
+                        TRUE,
+                        Compare("<=", Var(t), Const(bound)),
+                        BoolOp(
+                            "and", (Compare("<=", Var(t), Const(bound)), Compare(">=", Var(y), Const(F(-3))))
+                        ),
+                    ]
+                )
+            )
             modes.append(Mode(f"q{m}", (Flow(t, Const(F(1))), Flow(y, Const(rate))), inv))
         edges = []
         for _ in range(draw(st.integers(1, 4))):
             src = draw(st.integers(0, len(modes) - 1))
             dst = draw(st.integers(0, len(modes) - 1))
             c = F(draw(st.integers(0, 3)))
-            guard = draw(st.sampled_from([TRUE, Compare(">=", Var(t), Const(c)), Compare("<=", Var(y), Const(c)),
-                                          Compare(">", Var(y), Const(c))]))
-            acts = draw(st.lists(st.sampled_from([Assign(t, Const(F(0))), Assign(y, Binary("+", Var(y), Const(F(1)))),
-                                                  Assign(y, Binary("*", Const(F(1, 2)), Var(t)))]), max_size=2))
-            edges.append(Edge(f"q{src}", f"q{dst}", guard, tuple(acts), draw(st.sampled_from((None, None, "s")))))
+            guard = draw(
+                st.sampled_from(
+                    [
+                        TRUE,
+                        Compare(">=", Var(t), Const(c)),
+                        Compare("<=", Var(y), Const(c)),
+                        Compare(">", Var(y), Const(c)),
+                    ]
+                )
+            )
+            acts = draw(
+                st.lists(
+                    st.sampled_from(
+                        [
+                            Assign(t, Const(F(0))),
+                            Assign(y, Binary("+", Var(y), Const(F(1)))),
+                            Assign(y, Binary("*", Const(F(1, 2)), Var(t))),
+                        ]
+                    ),
+                    max_size=2,
+                )
+            )
+            edges.append(
+                Edge(f"q{src}", f"q{dst}", guard, tuple(acts), draw(st.sampled_from((None, None, "s"))))
+            )
         variables = (Variable(t, VarKind.CLOCK, F(0), F(0)), Variable(y, VarKind.REAL, F(0), F(1)))
         automata.append(Automaton(a, variables, tuple(modes), tuple(edges), "q0"))
     return Network(tuple(automata))
@@ -339,8 +386,14 @@ def replay_exactly(network: Network, trace: Trace, target: Expr) -> None:
                     continue
                 src, dst = moved[a.name]
                 assert modes[i] == src
-                candidates = [e for e in a.edges if e.source == src and e.target == dst and e.label == step.label
-                              and evaluate(e.guard, values, names) is True]
+                candidates = [
+                    e
+                    for e in a.edges
+                    if e.source == src
+                    and e.target == dst
+                    and e.label == step.label
+                    and evaluate(e.guard, values, names) is True
+                ]
                 assert candidates, f"no enabled edge {a.name} {src} -> {dst}"
                 results = []
                 for e in candidates:

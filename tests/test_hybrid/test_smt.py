@@ -112,7 +112,9 @@ def test_boolean_connectives_and_ite() -> None:
     assert value_of(e, {"b": False, "x": Fraction(-1)}) is True
     ite = Ite(Var("b"), Var("x"), Binary("+", Var("x"), Const(1)))
     assert value_of(ite, {"b": False, "x": Fraction(2)}) == 3
-    assert value_of(Ite(Var("b"), Var("n"), Var("x")), {"b": True, "n": Fraction(4), "x": Fraction(1, 2)}) == 4
+    assert (
+        value_of(Ite(Var("b"), Var("n"), Var("x")), {"b": True, "n": Fraction(4), "x": Fraction(1, 2)}) == 4
+    )
 
 
 def test_abs_min_max() -> None:
@@ -145,8 +147,12 @@ def test_modes_and_channels_need_callbacks() -> None:
         seen.append((a, m))
         return z3.BoolVal(True)
 
-    term = to_z3(BoolOp("and", (InMode("a", "M"), Available("c", "r"))), ENV,
-                 modes=mode, available=lambda c, r: z3.BoolVal(c == "c" and r == "r"))
+    term = to_z3(
+        BoolOp("and", (InMode("a", "M"), Available("c", "r"))),
+        ENV,
+        modes=mode,
+        available=lambda c, r: z3.BoolVal(c == "c" and r == "r"),
+    )
     assert z3.is_true(z3.simplify(term))
     assert seen == [("a", "M")]
 
@@ -188,8 +194,12 @@ def test_resource_limit_gives_unknown_with_reason() -> None:
     """A tiny rlimit makes a hard query unknown, with a reason naming the limit."""
     ctx = SmtContext(rlimit=50)
     xs = [ctx.declare(f"v{i}", VarKind.INT) for i in range(30)]
-    for a, b in zip(xs, xs[1:]):
-        ctx.add(BoolOp("or", (Compare("<=", Binary("+", a, Const(3)), b), Compare(">=", a, Binary("+", b, Const(5))))))
+    for a, b in zip(xs, xs[1:], strict=False):
+        ctx.add(
+            BoolOp(
+                "or", (Compare("<=", Binary("+", a, Const(3)), b), Compare(">=", a, Binary("+", b, Const(5))))
+            )
+        )
     ctx.add(Compare("==", xs[0], Const(0)), Compare("==", xs[-1], Const(7)))
     answer = ctx.check()
     assert answer.status is SmtStatus.UNKNOWN
@@ -198,8 +208,9 @@ def test_resource_limit_gives_unknown_with_reason() -> None:
 
 def test_check_formula_in_a_fresh_solver() -> None:
     """check_formula decides a conjunction and returns a model by variable name."""
-    status, model = check_formula([Compare(">", Var("t"), Const(1)), Compare("<", Var("t"), Const(2))],
-                                  {"t": VarKind.REAL})
+    status, model = check_formula(
+        [Compare(">", Var("t"), Const(1)), Compare("<", Var("t"), Const(2))], {"t": VarKind.REAL}
+    )
     assert status is SmtStatus.SAT
     assert 1 < model["t"] < 2  # type: ignore[operator]
     status, _ = check_formula([Compare(">", Var("t"), Var("t"))], {"t": VarKind.REAL})
