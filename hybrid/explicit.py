@@ -94,6 +94,8 @@ MAX_WITNESSES = 20
 SCC_EDGE_LIMIT = 2_000_000
 #: Successors generated per chunk, which bounds the temporary memory.
 CHUNK_SUCCESSORS = 4_000_000
+#: States kept in a Python set as well, to answer tiny membership queries fast.
+SMALL_VISITED = 200_000
 #: The smallest chunk of states expanded at once.
 MIN_CHUNK = 1024
 #: Joint edges one label may give before lowering refuses.
@@ -475,6 +477,7 @@ class Lowering:
         self.mode_index: dict[str, dict[str, int]] = {
             a.name: {m.name: i for i, m in enumerate(a.modes)} for a in network.automata
         }
+        self.initial_mode = {a.name: a.initial for a in network.automata}
         self.channels = {c.name: c for c in network.channels}
         self.receivers = _receivers(network) if not mode_only else {}
         self.variables = {v.name: v for v in network.variables}
@@ -643,8 +646,7 @@ class Lowering:
         for name, lo, hi, boolean in self.specs:
             if name.endswith("#mode"):
                 inst = name[: -len("#mode")]
-                a = self.network.automaton(inst)
-                options.append([self.mode_index[inst][a.initial]])
+                options.append([self.mode_index[inst][self.initial_mode[inst]]])
             elif name in self.variables:
                 v = self.variables[name]
                 if v.kind is VarKind.BOOL:
@@ -1374,6 +1376,8 @@ class Visited:
         self.words = words
         self.runs: list[tuple[np.ndarray, np.ndarray | None]] = []
         self.size = 0
+        # while the set is small, a Python set answers tiny queries without numpy's per-call cost
+        self.small: set[int] | None = set() if words == 1 else None
 
     def contains(self, rows: np.ndarray, hashes: np.ndarray | None = None) -> np.ndarray:
         """Return a boolean mask: which of the ``rows`` (as ``sorted_unique`` returns them) are visited."""
@@ -1382,6 +1386,9 @@ class Visited:
             return found
         if self.words == 1:
             keys = rows.reshape(-1)
+            if self.small is not None and keys.shape[0] <= 32:
+                small = self.small
+                return np.array([k in small for k in keys.tolist()], dtype=bool)
             for run, _ in self.runs:
                 pos = np.searchsorted(run, keys)
                 np.minimum(pos, run.shape[0] - 1, out=pos)
@@ -1410,6 +1417,10 @@ class Visited:
             return
         if self.words == 1:
             self.runs.append((rows.reshape(-1).copy(), None))
+            if self.small is not None:
+                self.small.update(rows.reshape(-1).tolist())
+                if len(self.small) > SMALL_VISITED:
+                    self.small = None
         else:
             self.runs.append((row_hash(rows) if hashes is None else hashes, rows.copy()))
         self.size += rows.shape[0]
@@ -1852,6 +1863,8 @@ class Search:
             dst_l.append(order[pos])
         src = np.concatenate(src_l) if src_l else np.zeros(0, dtype=_I64)
         dst = np.concatenate(dst_l) if dst_l else np.zeros(0, dtype=_I64)
+        if self.batches[0].rows.shape[0] == 1 and _reaches_back(src, dst, n):
+            return [], None  # one initial state that every state reaches: one SCC
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
 
@@ -1876,6 +1889,28 @@ class Search:
                 return _Hit(b, index)
             index -= batch.rows.shape[0]
         raise IndexError(index)
+
+
+def _reaches_back(src: np.ndarray, dst: np.ndarray, n: int) -> bool:
+    """Return whether every state reaches state 0, by breadth-first search on reversed edges."""
+    order = np.argsort(dst, kind="stable")
+    pred = src[order]
+    starts = np.searchsorted(dst[order], np.arange(n + 1))
+    seen = np.zeros(n, dtype=bool)
+    seen[0] = True
+    frontier = np.zeros(1, dtype=_I64)
+    while frontier.size:
+        counts = starts[frontier + 1] - starts[frontier]
+        total = int(counts.sum())
+        if total == 0:
+            break
+        first = np.repeat(starts[frontier], counts)
+        offset = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+        found = pred[first + offset]
+        found = np.unique(found[~seen[found]])
+        seen[found] = True
+        frontier = found
+    return bool(seen.all())
 
 
 # --------------------------------------------------------------------------------------

@@ -114,6 +114,19 @@ class SymmetryInfo:
 # --------------------------------------------------------------------------------------
 
 
+_BY_NAME: dict[int, tuple[Network, dict[str, Automaton]]] = {}
+
+
+def automaton_of(network: Network, name: str) -> Automaton:
+    """Return the instance ``name`` (a dict lookup; ``Network.automaton`` scans the list)."""
+    got = _BY_NAME.get(id(network))
+    if got is None or got[0] is not network:
+        got = (network, {a.name: a for a in network.automata})
+        _BY_NAME.clear()
+        _BY_NAME[id(network)] = got
+    return got[1][name]
+
+
 def _tagged(value: Any) -> Any:
     return (type(value).__name__, value)
 
@@ -562,7 +575,7 @@ class _CounterBuilder:
         self.mode_only = mode_only
         self.members = {m: (gi, i) for gi, g in enumerate(groups) for i, m in enumerate(g.members)}
         self.low = Lowering(network, mode_only, exclude=self.members)
-        self.reps = [network.automaton(g.members[0]) for g in groups]
+        self.reps = [automaton_of(network, g.members[0]) for g in groups]
 
     def single(self, b: Builder, gi: int, edge: Edge) -> Expr:
         src, tgt = count_field(gi, edge.source), count_field(gi, edge.target)
@@ -695,8 +708,8 @@ class _CounterBuilder:
 
 def _counter_possible(network: Network, g: SymmetryGroup, mode_only: bool) -> str | None:
     """Return why the counter abstraction does not fit ``g``, or ``None`` when it does."""
-    rep = network.automaton(g.members[0])
-    members = [network.automaton(m) for m in g.members]
+    rep = automaton_of(network, g.members[0])
+    members = [automaton_of(network, m) for m in g.members]
     family_names = {n for fam in g.families for n in fam}
     positions: dict[str, set[int]] = {}
     for fam in g.families:
@@ -855,17 +868,17 @@ class CounterView(View):
                 elif item[0] == "single":
                     _, gi, k = item
                     i = picked[gi]
-                    member = network.automaton(self.groups[gi].members[i])
+                    member = automaton_of(network, self.groups[gi].members[i])
                     parts.append((member.name, member.edges[k]))
                     modes[gi][i] = member.edges[k].target
                 else:
                     _, gi, chosen = item
                     for i, m in enumerate(self.groups[gi].members):
-                        member = network.automaton(m)
+                        member = automaton_of(network, m)
                         e = member.edges[chosen[modes[gi][i]]]
                         parts.append((m, e))
                     for i, m in enumerate(self.groups[gi].members):
-                        modes[gi][i] = network.automaton(m).edges[chosen[modes[gi][i]]].target
+                        modes[gi][i] = automaton_of(network, m).edges[chosen[modes[gi][i]]].target
             parts.sort(key=lambda p: order[p[0]])
             label = ren.name(tr.label) if tr.label is not None else None
             state = self._base(search, row)
@@ -884,8 +897,8 @@ class CounterView(View):
 def _image_edge(network: Network, ren: Renamer, members: set[str], inst: str, edge: Edge,
                 mode_only: bool) -> tuple[str, Edge]:
     """Return the instance and edge that ``(inst, edge)`` becomes under the renaming."""
-    source = network.automaton(inst)
-    target = network.automaton(ren.name(inst))
+    source = automaton_of(network, inst)
+    target = automaton_of(network, ren.name(inst))
     if inst in members:
         return target.name, target.edges[source.edges.index(edge)]
     if mode_only:

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from hybrid import explicit
 from hybrid.compose import explore_modes
+from hybrid.deadlock import analyse_mode_graph
 from hybrid.errors import AnalysisError
 from hybrid.evaluate import evaluate
 from hybrid.expr import (
@@ -375,6 +376,22 @@ def test_mode_graph_matches_compose(net: Network) -> None:
     sinks = {m for i, m in enumerate(graph.modes) if all(t == i for s, t, _ in graph.edges if s == i)}
     assert e.sink_count == len(sinks)
     assert {tuple(m for _, m in t.steps[-1].mode) for t in e.sinks} <= sinks
+    report = analyse_mode_graph(graph)
+    assert e.terminal_sccs is not None
+    theirs = sorted(len(c.modes) for c in report.terminal_sccs)
+    assert sorted(c.size for c in e.terminal_sccs) == theirs
+    components = [{tuple(m for _, m in named) for named in c.modes} for c in report.terminal_sccs]
+    for c in e.terminal_sccs:
+        assert any(tuple(m for _, m in c.trace.steps[-1].mode) in comp for comp in components)
+
+
+def test_terminal_scc() -> None:
+    """A closed cycle that is not the whole graph is a terminal SCC, with a trace to it."""
+    a = Automaton("a", (), (Mode("p"), Mode("q"), Mode("r")), (Edge("p", "q"), Edge("q", "r"), Edge("r", "q")), "p")
+    e = explicit.explore(Network((a,)), mode_only=True)
+    assert e.terminal_sccs is not None and [c.size for c in e.terminal_sccs] == [2]
+    assert [m for _, m in e.terminal_sccs[0].trace.steps[-1].mode] == ["q"]
+    assert e.sink_count == 0
 
 
 def test_shortest_traces_are_replayable() -> None:
