@@ -14,6 +14,21 @@
 // estimate drifts (xb' in [v - drift, v + drift]) so that contact can be lost; and
 // the flags a robot was told are cleared when the team regroups after a loss (the
 // thesis's tables never reset them, which would leave a second transport stuck).
+//
+// What holds and why (bounded model checking of the hybrid semantics, `hybrid check`;
+// see docs/semantics.md). With immediate delivery (the default, the thesis's
+// assumption) the WW deadlock of the thesis does not occur within 30 jumps, but LL is
+// reachable: both robots lose contact at the same instant, after the same 1/2 time
+// unit of transport (immediate delivery puts a receive before any time passes, not
+// before the other robot's own jump), and LL is then a deadlock: each robot takes the
+// other's loss message as its acknowledgement, ACKrecv = true makes L's invariant
+// false, and lost1/lost2 need the partner in T. Every deadlock within 30 jumps is in
+// LL. With --delivery delayed both failures of thesis 4.6 appear: WW deadlocks after 3
+// jumps (robot 1 has DockOk = true, so its invariant DockOk == false is false, while
+// its own docking message to robot 2 is still in transit), and LL is reached with the
+// robots losing contact one after the other, the first loss message still in flight.
+// With --semantics standard LL is unreachable in every run (4-induction), but a robot
+// that learns DockOk while approaching can never enter W: a deadlock after 2 jumps.
 
 const k = -1          // approach gain (k < 0: the robot closes in)
 const v = 0.5         // transport speed, the leader's plan f(t) = v
@@ -63,3 +78,7 @@ system {
 
 // In the mode graph (guards ignored) LL is reachable and no edge leaves it.
 check sinks: deadlock-free expect violated
+
+// Bounded checks of the hybrid semantics (see the header for why both fail).
+check no_lost_lost: unreachable robot1.L and robot2.L within 10 expect violated
+check no_deadlock: deadlock-free within 10 expect violated

@@ -422,6 +422,16 @@ NO_LL = Property("no_lost_lost", PropertyKind.UNREACHABLE, LL, 8)
 NO_DEADLOCK = Property("no_deadlock", PropertyKind.DEADLOCK_FREE, None, 6)
 
 
+def test_box_declares_the_named_checks() -> None:
+    """The example declares no_lost_lost and no_deadlock; with the default delivery both fail."""
+    n = load("box_transport.ha")
+    lost_lost = n.get_property("no_lost_lost")
+    assert lost_lost.predicate == LL and lost_lost.within is not None
+    for name in ("no_lost_lost", "no_deadlock"):
+        r = check_property(n, n.get_property(name))
+        assert r.status is Status.VIOLATED and r.status is n.get_property(name).expect
+
+
 def test_box_delayed_lost_lost_is_reachable_with_messages_in_flight() -> None:
     """Delayed delivery: both robots lose contact while the loss message is in flight (§4.6)."""
     n = load("box_transport.ha", Delivery.DELAYED)
@@ -515,6 +525,15 @@ def test_box_immediate_no_time_passes_between_the_two_losses() -> None:
         late = BoolOp("and", (InMode(lost, "L"), InMode(carrying, "T"), cmp(">", f"{lost}.lost", 0)))
         r = check_property(n, Property("p", PropertyKind.UNREACHABLE, late, 9))
         assert r.status is Status.HOLDS, r.reason
-    delayed = with_loss_clocks(load("box_transport.ha", Delivery.DELAYED))
-    late = BoolOp("and", (InMode("robot1", "L"), InMode("robot2", "T"), cmp(">", "robot1.lost", 0)))
-    assert check_property(delayed, Property("p", PropertyKind.REACHABLE, late, 9)).status is Status.HOLDS
+    apart = BoolOp("and", (LL, Compare(">", Var("robot1.lost"), Var("robot2.lost"))))
+    assert check_property(n, Property("p", PropertyKind.REACHABLE, apart, 9)).status is Status.VIOLATED
+
+
+def test_box_delayed_robots_lose_contact_one_after_the_other() -> None:
+    """Delayed delivery: robot 2 loses contact some time after robot 1, its message in flight."""
+    n = with_loss_clocks(load("box_transport.ha", Delivery.DELAYED))
+    apart = BoolOp("and", (LL, Compare(">", Var("robot1.lost"), Var("robot2.lost"))))
+    r = check_property(n, Property("p", PropertyKind.REACHABLE, apart, 9))
+    assert r.status is Status.HOLDS and r.trace is not None
+    final = r.trace.steps[-1]
+    assert final.values["robot1.lost"] > 0 and dict(final.channels)["C12"] == (True,)
