@@ -1893,7 +1893,7 @@ class Unrolling:
                 cont = FALSE if m.urgent else self._inv_continues(i, m.name, pt)
                 if cont != TRUE:
                     parts.append(_implies(self._mode_is(pt, i, m.name), cont))
-        parts.append(negate(self.urgent_enabled(p)))
+        parts.append(negate(self._urgent_soon(p)))
         for q in self.info.queues:
             qs = pt.queues[q.key]
             if q.delayed:
@@ -1901,6 +1901,31 @@ class Unrolling:
             else:
                 parts.append(_eq(qs.length, ZERO))
         return conjoin(*parts)
+
+    def _urgent_soon(self, p: int) -> Expr:
+        """An over-approximation of: an urgent jump is enabled at ``p`` or right after it.
+
+        A guard over continuous variables that is false at ``p`` but true arbitrarily
+        soon after (``t > 1`` at ``t = 1``) also stops time; its closure catches that.
+        """
+        info = self.info
+        pt = self.point(p)
+        conds = self.conditions(p)
+        options = []
+        for j, combo in enumerate(info.combos):
+            if not combo.urgent:
+                continue
+            if j not in info.urgent_split:
+                options.append(conds[j])
+                continue
+            rest = self.execute(j, pt, numeric_guards=False).cond
+            split = info.urgent_split[j]
+            if split is None:
+                options.append(rest)
+                continue
+            closed = disjoin(*(conjoin(*(self.at(_closure(a), pt) for a in pc)) for pc in split.pieces))
+            options.append(conjoin(rest, closed))
+        return disjoin(*options)
 
     def deadlock(self, p: int) -> Expr:
         """State ``p`` is a deadlock (thesis §4.2.1): no jump is enabled and time cannot pass."""
@@ -2038,8 +2063,14 @@ class _Replay:
     """Replay a candidate run step by step; on success hold the confirmed states."""
 
     def __init__(
-        self, u: Unrolling, cand: _Candidate, target: Expr | None, where: Expr | None = None
+        self,
+        u: Unrolling,
+        cand: _Candidate,
+        target: Expr | None,
+        where: Expr | None = None,
+        deadline: float | None = None,
     ) -> None:
+        self.deadline = deadline
         self.u = u
         self.info = u.info
         self.cand = cand
@@ -2424,6 +2455,27 @@ class _Replay:
                 return verdict
         return self._holds_throughout(negate(guard), env, st, p, end) is True
 
+    def _urgent_soon_tri(self, st: _RState, j: int, p: int) -> Tri:
+        """Whether the closure of urgent jump ``j``'s guards holds at the state (three-valued)."""
+        info = self.info
+        values: list[Tri] = []
+        for ai, ei in info.combos[j].parts:
+            e = info.automata[ai].edges[ei]
+            if st.modes[ai] != e.source:
+                return False
+            parts = e.guard.operands if isinstance(e.guard, BoolOp) and e.guard.op == "and" else (e.guard,)
+            for part in parts:
+                if info.numeric(part):
+                    try:
+                        pieces = _dnf(part, info.numeric)
+                    except _TooBig:
+                        return None
+                    closed = disjoin(*(conjoin(*(_closure(a) for a in pc)) for pc in pieces))
+                    values.append(self._truth(closed, st, p))
+                else:
+                    values.append(self._truth(part, st, p))
+        return _tri_and(values)
+
     def _reads_other(self, i: int, expr: Expr) -> bool:
         return any(self.info.owner.get(v, i) != i for v in free_vars(expr))
 
@@ -2516,6 +2568,10 @@ class _Replay:
         urgent = [self._enabled_tri(st, j, p) for j, c in enumerate(info.combos) if c.urgent]
         if True in urgent:
             return False
+        for j, combo in enumerate(info.combos):
+            if combo.urgent and j in info.urgent_split and self._urgent_soon_tri(st, j, p) is not False:
+                # Enabled arbitrarily soon (a strict guard at its boundary): undecided here.
+                urgent.append(None)
         result: Tri = None if None in urgent else True
         for i in range(len(info.automata)):
             inv = info.invariants[(i, st.modes[i])]
@@ -2627,6 +2683,8 @@ class _Replay:
                 options = [*self._options(st, k), None]
             done = False
             for option in options:
+                if self.deadline is not None and _time.perf_counter() > self.deadline:
+                    raise _Reject("time-out while replaying the candidate", False)
                 try:
                     if option is None:
                         s1 = st.copy()
@@ -2769,14 +2827,19 @@ class _Outcome:
 
 
 def _confirm(
-    u: Unrolling, cand: _Candidate, target: Expr | None, validate: bool, where: Expr | None = None
+    u: Unrolling,
+    cand: _Candidate,
+    target: Expr | None,
+    validate: bool,
+    where: Expr | None = None,
+    deadline: float | None = None,
 ) -> _Outcome:
     """Replay a candidate; return its trace and how it was confirmed, or why it is not."""
     if not validate:
         if u.info.exact:
             return _Outcome(_trust(u, cand), None, "exact encoding, not replayed")
         return _Outcome(None, f"a candidate run from the {u.info.encoding} encoding was not validated")
-    replay = _Replay(u, cand, target, where)
+    replay = _Replay(u, cand, target, where, deadline)
     try:
         replay.run()
     except _Unsupported as exc:
@@ -2963,7 +3026,7 @@ def check_property(
                     return result(Status.UNKNOWN, f"{answer.reason} at depth {k}")
                 at_end = u.ctx.value(bad(u, 2 * k))
                 cand = _read_candidate(u, 2 * k if at_end else 2 * k + 1)
-                outcome = _confirm(u, cand, goal, validate, where)
+                outcome = _confirm(u, cand, goal, validate, where, deadline)
                 if outcome.trace is not None:
                     details.append(("depth", k))
                     details.append(("validation", outcome.how))

@@ -145,7 +145,28 @@ def test_urgent_edge_fires_before_time_passes() -> None:
     late = BoolOp("and", (InMode("A", "A"), cmp(">", "A.t", 1)))
     assert check_property(n, prop(PropertyKind.UNREACHABLE, late, 2)).status is Status.HOLDS
     on_time = BoolOp("and", (InMode("A", "B"), cmp("==", "A.t", 1)))
-    assert check_property(n, prop(PropertyKind.REACHABLE, on_time, 1)).status is Status.HOLDS
+    r = check_property(n, prop(PropertyKind.REACHABLE, on_time, 1))
+    assert r.status is Status.HOLDS and r.encoding == "exact-lra"
+
+
+def test_strict_urgent_guard_is_not_a_way_to_let_time_pass() -> None:
+    """An urgent edge when t > 1 stops time at t = 1 without being enabled: never 'holds'."""
+
+    def net(op: str) -> Network:
+        a = Automaton(
+            "A",
+            (clock("A.t"),),
+            (Mode("A", (Flow("A.t", c(1)),)), Mode("B", (Flow("A.t", c(1)),))),
+            (Edge("A", "B", cmp(op, "A.t", 1), urgent=True),),
+            "A",
+        )
+        return Network((a,))
+
+    strict = check_property(net(">"), prop(PropertyKind.DEADLOCK_FREE, None, 2))
+    assert strict.status is not Status.HOLDS
+    assert check_property(net(">="), prop(PropertyKind.DEADLOCK_FREE, None, 2)).status is Status.HOLDS
+    r = check_property(net(">"), prop(PropertyKind.UNREACHABLE, cmp(">", "A.t", 1), 0))
+    assert r.status is Status.HOLDS and r.encoding == "exact-lra"
 
 
 def thesis_vs_standard() -> Network:
