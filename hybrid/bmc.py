@@ -2806,7 +2806,7 @@ def _trust(u: Unrolling, cand: _Candidate) -> Trace:
 MAX_CANDIDATES = 4
 #: Longest k-induction attempted after a bounded "holds".
 MAX_INDUCTION = 4
-#: Seconds per k-induction solver call when no time-out is given.
+#: Wall time for the whole k-induction attempt when no ``rlimit`` is given.
 INDUCTION_SECONDS = 5.0
 
 
@@ -2904,15 +2904,23 @@ def _induction(
     deadline: float | None,
     rlimit: int | None,
 ) -> int | None:
-    """Try k-induction for k = 1..depth; return the k that proves ``bad`` unreachable."""
+    """Try k-induction for k = 1..depth; return the k that proves ``bad`` unreachable.
+
+    With an ``rlimit`` each call is bounded by it (deterministic); otherwise the whole
+    attempt gets ``INDUCTION_SECONDS`` of wall time. Either way within ``deadline``.
+    """
     u = Unrolling(info.network, initial=False, rlimit=rlimit, info=info)
+    budget = None if rlimit is not None else _time.perf_counter() + INDUCTION_SECONDS
     for j in range(1, depth + 1):
         u.extend(j)
         for first, last in ((0, 2 * j), (1, 2 * j + 1)):
             left = _remaining(deadline)
+            if budget is not None:
+                own = budget - _time.perf_counter()
+                left = own if left is None else min(left, own)
             if left is not None and left <= 0:
                 return None
-            limit = INDUCTION_SECONDS if left is None else min(INDUCTION_SECONDS, left)
+            limit = left
             lit = u.ctx.literal(at_step(f"#step{first}", j))
             u.ctx.add(_implies(lit, conjoin(*(negate(bad(u, p)) for p in range(first, last)), bad(u, last))))
             answer = u.ctx.check([lit], timeout=limit)
