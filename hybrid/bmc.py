@@ -2810,6 +2810,10 @@ MAX_INDUCTION = 4
 INDUCTION_SECONDS = 5.0
 
 
+def _jumps(n: int) -> str:
+    return f"{n} jump" if n == 1 else f"{n} jumps"
+
+
 def _describe(prop: Property) -> str:
     text = prop.kind.value
     if prop.predicate is not None:
@@ -3039,9 +3043,11 @@ def check_property(
                     details.append(("depth", k))
                     details.append(("validation", outcome.how))
                     if prop.kind is PropertyKind.REACHABLE:
-                        return result(Status.HOLDS, f"reached after {k} jumps", outcome.trace, True)
+                        return result(Status.HOLDS, f"reached after {_jumps(k)}", outcome.trace, True)
                     what = "a deadlock" if goal is None else "a violating state"
-                    return result(Status.VIOLATED, f"{what} is reached after {k} jumps", outcome.trace, True)
+                    return result(
+                        Status.VIOLATED, f"{what} is reached after {_jumps(k)}", outcome.trace, True
+                    )
                 pending = outcome.reason
                 log.info("depth %d: %s", k, outcome.reason)
                 if u.refine():
@@ -3054,19 +3060,19 @@ def check_property(
                 u.ctx.add(_implies(goal_k, negate(skeleton)))
         details.append(("depth", depth))
         if pending is not None:
-            return result(Status.UNKNOWN, f"no confirmed run within {depth} jumps; {pending}")
+            return result(Status.UNKNOWN, f"no confirmed run within {_jumps(depth)}; {pending}")
         proved = None
         if induction:
             proved = _induction(u.info, bad, min(depth, MAX_INDUCTION) if depth else 1, deadline, rlimit)
         if proved is not None:
             details.append(("induction", proved))
         if prop.kind is PropertyKind.REACHABLE:
-            why = f"no run reaches it within {depth} jumps"
+            why = f"no run reaches it within {_jumps(depth)}"
             if proved is not None:
                 why = f"unreachable: proved by {proved}-induction"
             return result(Status.VIOLATED, why, None, proved is not None)
         what = "no deadlock" if goal is None else "no violating state"
-        why = f"{what} within {depth} jumps"
+        why = f"{what} within {_jumps(depth)}"
         if proved is not None:
             why = f"{what} in any run: proved by {proved}-induction"
         return result(Status.HOLDS, why, None, proved is not None)
