@@ -94,6 +94,10 @@ MAX_WITNESSES = 20
 SCC_EDGE_LIMIT = 2_000_000
 #: Successors generated per chunk, which bounds the temporary memory.
 CHUNK_SUCCESSORS = 4_000_000
+#: Threads that expand the halves of a large chunk (numpy releases the GIL); 1 turns it off.
+WORKERS = max(1, min(2, int(os.environ.get("HYBRID_EXPLICIT_WORKERS", os.cpu_count() or 1))))
+#: Rows from which a chunk is split between the threads.
+PARALLEL_ROWS = 200_000
 #: States kept in a Python set as well, to answer tiny membership queries fast.
 SMALL_VISITED = 200_000
 #: The smallest chunk of states expanded at once.
@@ -1486,6 +1490,20 @@ class _Batch:
 
 
 @dataclass(slots=True)
+class _Part:
+    """What expanding part of a chunk produced (computed in a worker thread)."""
+
+    moved: np.ndarray
+    enabled: np.ndarray | None
+    weights: np.ndarray | None
+    count: int = 0
+    edges: list[tuple[np.ndarray, np.ndarray, int]] = field(default_factory=list)
+    dead: np.ndarray | None = None
+    cand: np.ndarray | None = None
+    hashes: np.ndarray | None = None
+
+
+@dataclass(slots=True)
 class _Hit:
     batch: int
     index: int
@@ -1564,6 +1582,7 @@ class Search:
         self.batch_bytes = 0
         self.truncated_depth = False
         self.new_hashes: np.ndarray | None = None
+        self.pool: Any = None
 
     # -- the main loop ---------------------------------------------------------------
 
@@ -1582,6 +1601,18 @@ class Search:
 
     def run(self) -> Search:
         """Explore; the results are left on the object."""
+        if WORKERS > 1:
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(max_workers=WORKERS) as pool:
+                self.pool = pool
+                try:
+                    return self._run()
+                finally:
+                    self.pool = None
+        return self._run()
+
+    def _run(self) -> Search:
         start = time.perf_counter()
         deadline = None if self.timeout is None else start + self.timeout
         last_report = start
@@ -1688,21 +1719,22 @@ class Search:
         self.peak_bytes = max(self.peak_bytes, self.visited.nbytes + self.batch_bytes)
         return index
 
-    def _expand(self, b: int, lo: int, rows: np.ndarray) -> tuple[np.ndarray, int]:
+    def _generate(self, rows: np.ndarray, log_edges: bool) -> _Part:
+        """Fire every command on ``rows``; deduplicate the successors (no shared state is touched)."""
         n = rows.shape[0]
-        words = self.system.words
-        moved = np.zeros(n, dtype=bool)
-        enabled = np.zeros(n, dtype=bool) if self.deadlocks_defined else None
-        weights = np.zeros(n, dtype=_I64) if self.want_weights else None
+        part = _Part(
+            moved=np.zeros(n, dtype=bool),
+            enabled=np.zeros(n, dtype=bool) if self.deadlocks_defined else None,
+            weights=np.zeros(n, dtype=_I64) if self.want_weights else None,
+        )
+        moved, enabled, weights = part.moved, part.enabled, part.weights
         outs: list[np.ndarray] = []
-        log_edges = self.edge_log is not None and (self.keep_graph or self.logged_edges <= SCC_EDGE_LIMIT)
-        count = 0
         columns = word_columns(rows)
         for ct in self.transitions:
             idx, succ, cols = ct.fire(rows, self.fields, columns)
             if idx.size == 0:
                 continue
-            count += idx.size
+            part.count += idx.size
             if enabled is not None:
                 enabled[idx] = True
             if ct.kind == "delta" and ct.moves is None:
@@ -1711,47 +1743,86 @@ class Search:
             else:
                 diff = rows_differ(succ, _take(rows, idx))
                 if ct.moves is not None:
-                    diff |= ct.moves(cols if cols is not None else Columns(rows[idx], self.fields))
+                    diff |= ct.moves(cols if cols is not None else Columns(_take(rows, idx), self.fields))
                 moved[idx[diff]] = True
             if weights is not None:
                 if ct.weight is not None:
-                    weights[idx] += ct.weight(cols if cols is not None else Columns(rows[idx], self.fields))
+                    weights[idx] += ct.weight(cols if cols is not None else Columns(_take(rows, idx), self.fields))
                 else:
                     weights[idx] += 1
             if self.canon is not None:
                 succ = self.canon(succ)
             outs.append(succ)
-            if log_edges and self.edge_log is not None:
-                self.edge_log.append((b, idx + lo, succ, ct.index))
-                self.logged_edges += idx.size
+            if log_edges:
+                part.edges.append((idx, succ, ct.index))
+        if enabled is not None and self.time_blocked is not None:
+            stuck = np.flatnonzero(~enabled)
+            if stuck.size:
+                part.dead = stuck[self.time_blocked(Columns(_take(rows, stuck), self.fields))]
+        if outs:
+            part.cand, part.hashes = sorted_unique_hashed(outs[0] if len(outs) == 1 else np.concatenate(outs))
+        return part
+
+    def _expand(self, b: int, lo: int, rows: np.ndarray) -> tuple[np.ndarray, int]:
+        n = rows.shape[0]
+        words = self.system.words
+        log_edges = self.edge_log is not None and (self.keep_graph or self.logged_edges <= SCC_EDGE_LIMIT)
+        if self.pool is not None and n >= PARALLEL_ROWS:
+            half = n // 2
+            jobs = [self.pool.submit(self._generate, rows[:half], log_edges),
+                    self.pool.submit(self._generate, rows[half:], log_edges)]
+            parts = [j.result() for j in jobs]
+            offsets = [0, half]
+        else:
+            parts = [self._generate(rows, log_edges)]
+            offsets = [0]
+        count = sum(p.count for p in parts)
+        self.edges += count
+        moved = parts[0].moved if len(parts) == 1 else np.concatenate([p.moved for p in parts])
+        if log_edges and self.edge_log is not None:
+            for p, off in zip(parts, offsets):
+                for idx, succ, t in p.edges:
+                    self.edge_log.append((b, idx + (lo + off), succ, t))
+                    self.logged_edges += idx.size
         if self.edge_log is not None and not self.keep_graph and self.logged_edges > SCC_EDGE_LIMIT:
             self.edge_log = None
-        self.edges += count
-        if weights is not None:
+        if self.want_weights:
             batch = self.batches[b]
             if batch.weights is None:
                 batch.weights = np.zeros(batch.rows.shape[0], dtype=_I64)
-            batch.weights[lo : lo + n] = weights
+            for p, off in zip(parts, offsets):
+                assert p.weights is not None
+                batch.weights[lo + off : lo + off + p.weights.shape[0]] = p.weights
         sinks = np.flatnonzero(~moved)
         if sinks.size:
             self.sink_count += sinks.size
             self.sink_positions.append((b, sinks + lo))
             room = MAX_WITNESSES - len(self.sinks)
             self.sinks.extend(_Hit(b, lo + int(i)) for i in sinks[:room])
-        if enabled is not None and self.time_blocked is not None:
-            stuck = np.flatnonzero(~enabled)
-            if stuck.size:
-                blocked = self.time_blocked(Columns(rows[stuck], self.fields))
-                dead = stuck[blocked]
-                if dead.size:
-                    self.deadlock_count += dead.size
-                    self.deadlock_positions.append((b, dead + lo))
-                    room = MAX_WITNESSES - len(self.deadlocks)
-                    self.deadlocks.extend(_Hit(b, lo + int(i)) for i in dead[:room])
-        if not outs:
+        for p, off in zip(parts, offsets):
+            if p.dead is not None and p.dead.size:
+                dead = p.dead + (lo + off)
+                self.deadlock_count += dead.size
+                self.deadlock_positions.append((b, dead))
+                room = MAX_WITNESSES - len(self.deadlocks)
+                self.deadlocks.extend(_Hit(b, int(i)) for i in dead[:room])
+        found = [p for p in parts if p.cand is not None]
+        if not found:
             return np.zeros((0, words), dtype=_U64), count
-        cand, hashes = sorted_unique_hashed(outs[0] if len(outs) == 1 else np.concatenate(outs))
-        fresh = ~self.visited.contains(cand, hashes)
+        if len(found) == 1:
+            cand, hashes = found[0].cand, found[0].hashes
+        else:
+            cand, hashes = sorted_unique_hashed(np.concatenate([p.cand for p in found]))  # type: ignore[misc]
+        assert cand is not None
+        if self.pool is not None and cand.shape[0] >= PARALLEL_ROWS:
+            half = cand.shape[0] // 2
+            h1 = hashes[:half] if hashes is not None else None
+            h2 = hashes[half:] if hashes is not None else None
+            jobs = [self.pool.submit(self.visited.contains, cand[:half], h1),
+                    self.pool.submit(self.visited.contains, cand[half:], h2)]
+            fresh = ~np.concatenate([j.result() for j in jobs])
+        else:
+            fresh = ~self.visited.contains(cand, hashes)
         self.new_hashes = np.compress(fresh, hashes) if hashes is not None else None
         return _select(cand, fresh), count
 

@@ -602,12 +602,14 @@ def test_message_model_matches_brute_force() -> None:
 
 
 def test_small_chunks_and_wide_states(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Levels split into many small chunks and two-word states give the same exploration."""
+    """Small chunks, split between two threads, and two-word states give the same exploration."""
     net = m3_messages(8)
     assert explicit.Lowering(net, False).system().words == 2
     whole = explicit.explore(net, symmetry="off")
     monkeypatch.setattr(explicit, "MIN_CHUNK", 64)
     monkeypatch.setattr(explicit, "CHUNK_SUCCESSORS", 1000)
+    monkeypatch.setattr(explicit, "WORKERS", 2)
+    monkeypatch.setattr(explicit, "PARALLEL_ROWS", 100)  # halves of a chunk in two threads
     chunked = explicit.explore(net, symmetry="off")
     assert (chunked.states, chunked.edges, chunked.depth) == (whole.states, whole.edges, whole.depth)
     prop = Property("all", PropertyKind.REACHABLE, BoolOp("and", tuple(InMode(f"robot[{i}]", "Lost") for i in range(1, 9))))
