@@ -4,7 +4,8 @@ On random discrete networks (bool/int variables, shared and private labels, guar
 resets over them, channels with capacities) the states BMC enumerates within K jumps
 equal those of an explicit breadth-first search, and so do the deadlock verdicts. On
 random timed networks (clocks, constant rates) every run BMC reports replays exactly,
-step by step, with ``hybrid.evaluate``.
+step by step, with ``hybrid.evaluate``. The explicit engine (issue 5) gives the same
+bounded verdicts on the discrete networks.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Iterator
 from fractions import Fraction
 from typing import Any
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -431,3 +433,22 @@ def test_timed_traces_replay_exactly(network: Network, data: st.DataObject) -> N
     if r.status is Status.HOLDS:
         assert r.trace is not None
         replay_exactly(network, r.trace, target)
+
+
+# -- the explicit engine agrees --------------------------------------------------------------
+
+
+@SETTINGS
+@given(network=discrete_networks(), data=st.data())
+def test_verdicts_equal_the_explicit_engine(network: Network, data: st.DataObject) -> None:
+    """On discrete networks BMC and the explicit engine give the same bounded verdicts."""
+    explicit = pytest.importorskip("hybrid.explicit")
+    a = data.draw(st.sampled_from(network.automata))
+    mode = data.draw(st.sampled_from(a.mode_names))
+    for p in (
+        Property("d", PropertyKind.DEADLOCK_FREE, None, K),
+        Property("r", PropertyKind.REACHABLE, InMode(a.name, mode), K),
+    ):
+        ours = check_property(network, p, induction=False)
+        theirs = explicit.check_property(network, p)
+        assert ours.status is theirs.status, (ours.reason, theirs.reason)
