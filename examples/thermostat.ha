@@ -26,3 +26,6 @@ check deadlock-free
 check in_band: always x >= 18 and x <= 22 within 20
 check never_below: unreachable x < 17.9 within 20
 check turns_on: reachable On within 1
+
+// The hybrid deadlock (invariant boundary reached with no edge enabled), by BMC.
+check no_deadlock: deadlock-free within 20
