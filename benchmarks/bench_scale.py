@@ -117,7 +117,9 @@ def _run_child(spec: dict[str, Any]) -> dict[str, Any]:
     out, err = proc.communicate()
     wall = time.perf_counter() - started
     if proc.returncode != 0:
-        raise RuntimeError(f"benchmark child failed: {err.strip().splitlines()[-1] if err.strip() else proc.returncode}")
+        raise RuntimeError(
+            f"benchmark child failed: {err.strip().splitlines()[-1] if err.strip() else proc.returncode}"
+        )
     data = json.loads(out.strip().splitlines()[-1])
     data["wall_s"] = wall
     return data
@@ -158,7 +160,14 @@ def _spin(n: int) -> dict[str, Any]:
             states = int(line.split()[0])
         if "errors:" in line:
             errors = int(line.rsplit("errors:", 1)[1].split()[0])
-    return {"spin_s": t_spin, "gcc_s": t_gcc, "pan_s": t_pan, "pan_rss": rss, "states": states, "errors": errors}
+    return {
+        "spin_s": t_spin,
+        "gcc_s": t_gcc,
+        "pan_s": t_pan,
+        "pan_rss": rss,
+        "states": states,
+        "errors": errors,
+    }
 
 
 # --------------------------------------------------------------------------------------
@@ -171,7 +180,7 @@ def _mb(n: float) -> str:
 
 
 def _row(cells: list[str], widths: list[int]) -> str:
-    return "| " + " | ".join(c.rjust(w) for c, w in zip(cells, widths)) + " |"
+    return "| " + " | ".join(c.rjust(w) for c, w in zip(cells, widths, strict=True)) + " |"
 
 
 def _table(title: str, head: list[str], rows: list[list[str]]) -> str:
@@ -220,7 +229,9 @@ def bench_m3(sizes: list[int], spin: bool, report: dict[str, Any]) -> str:
                 f"{r_search:.3f}",
             ]
             if not same:
-                raise AssertionError(f"N={n}: SPIN stored {s['states']} states, the engine found {ours['states']}")
+                raise AssertionError(
+                    f"N={n}: SPIN stored {s['states']} states, the engine found {ours['states']}"
+                )
         report.setdefault("m3", {})[n] = entry
         rows.append(cells)
     head = ["N", "states", "edges", "search s", "process s", "states/s", "peak MB"]
@@ -245,7 +256,8 @@ def bench_m3(sizes: list[int], spin: bool, report: dict[str, Any]) -> str:
             )
     if not spin:
         out += "\n\n(spin not on PATH: the SPIN columns are skipped; see benchmarks/README.md)"
-    out += f"\nModel source: {report['m3'][sizes[0]]['ours']['source']} (mode graph; the example has continuous variables)."
+    source = report["m3"][sizes[0]]["ours"]["source"]
+    out += f"\nModel source: {source} (mode graph; the example has continuous variables)."
     return out
 
 
@@ -265,19 +277,30 @@ def bench_symmetry(sizes: list[int], report: dict[str, Any]) -> str:
             ok &= good
             verdict = f"{target[0]} < {target[1]} s: {_verdict(good)}"
         digits = len(r["concrete_states"])
-        rows.append([
-            str(n),
-            r["reduction"],
-            f"{r['states']:,}",
-            f"2^{n + 1} ({digits} digits)",
-            f"{r['search_s']:.3f}",
-            f"{r['explore_s']:.3f}",
-            f"{r['load_s']:.2f}",
-            f"{r['wall_s']:.2f}",
-            verdict,
-        ])
-    head = ["N", "reduction", "abstract states", "concrete states", "search s", "explore() s", "parse s",
-            "process s", "target"]
+        rows.append(
+            [
+                str(n),
+                r["reduction"],
+                f"{r['states']:,}",
+                f"2^{n + 1} ({digits} digits)",
+                f"{r['search_s']:.3f}",
+                f"{r['explore_s']:.3f}",
+                f"{r['load_s']:.2f}",
+                f"{r['wall_s']:.2f}",
+                verdict,
+            ]
+        )
+    head = [
+        "N",
+        "reduction",
+        "abstract states",
+        "concrete states",
+        "search s",
+        "explore() s",
+        "parse s",
+        "process s",
+        "target",
+    ]
     return _table("M3 mode graph, symmetry on", head, rows)
 
 
@@ -297,22 +320,34 @@ def bench_local(quick: bool, report: dict[str, Any], m3_rate: float, m3_label: s
         factor = m3_rate / rate
         worst = max(worst, factor)
         report.setdefault("local", {})[name] = {"off": r, "auto": red}
-        rows.append([
-            name,
-            ", ".join(f"{k}={v}" for k, v in params.items()),
-            f"{r['states']:,}",
-            f"{r['edges']:,}",
-            f"{r['search_s']:.2f}",
-            f"{rate:,.0f}",
-            f"{factor:.2f}x",
-            _mb(r["child_rss"]),
-            f"{red['reduction']}: {red['states']:,} in {red['search_s']:.2f} s",
-        ])
-    head = ["workload", "size", "states", "edges", "search s", "states/s", "M3 rate / this", "peak MB",
-            "symmetry auto"]
+        rows.append(
+            [
+                name,
+                ", ".join(f"{k}={v}" for k, v in params.items()),
+                f"{r['states']:,}",
+                f"{r['edges']:,}",
+                f"{r['search_s']:.2f}",
+                f"{rate:,.0f}",
+                f"{factor:.2f}x",
+                _mb(r["child_rss"]),
+                f"{red['reduction']}: {red['states']:,} in {red['search_s']:.2f} s",
+            ]
+        )
+    head = [
+        "workload",
+        "size",
+        "states",
+        "edges",
+        "search s",
+        "states/s",
+        "M3 rate / this",
+        "peak MB",
+        "symmetry auto",
+    ]
     out = _table("Local state and messages (discrete-only models), symmetry off", head, rows)
     out += (
-        f"\n\nM3 reference rate: {m3_rate:,.0f} states/s ({m3_label}). Target within 3x: worst {worst:.2f}x -> "
+        f"\n\nM3 reference rate: {m3_rate:,.0f} states/s ({m3_label}). "
+        f"Target within 3x: worst {worst:.2f}x -> "
         f"{_verdict(worst <= 3)}"
     )
     return out
@@ -333,8 +368,10 @@ def main(argv: list[str] | None = None) -> int:
     sizes = [4, 8, 12, 16, 20] if args.quick else list(range(2, 23, 2))
     sym_sizes = [50, 100, 1000] if args.quick else [50, 100, 1000, 10000]
     report: dict[str, Any] = {"quick": args.quick, "cpus": os.cpu_count(), "load": os.getloadavg()}
-    print(f"# Explicit engine at scale ({'quick' if args.quick else 'full'} run; {os.cpu_count()} CPUs, "
-          f"load average {os.getloadavg()[0]:.2f} at start)")
+    print(
+        f"# Explicit engine at scale ({'quick' if args.quick else 'full'} run; {os.cpu_count()} CPUs, "
+        f"load average {os.getloadavg()[0]:.2f} at start)"
+    )
     print(bench_m3(sizes, spin, report))
     print(bench_symmetry(sym_sizes, report))
     ref_n = 20

@@ -241,9 +241,9 @@ def fold(expr: Expr) -> Expr:
         left, right = fold(expr.left), fold(expr.right)
         if isinstance(left, Const) and isinstance(right, Const):
             return _const_or(Binary(expr.op, left, right))
-        if expr.op == "+" and right == Const(0):
+        if expr.op == "+" and right == Const(Fraction(0)):
             return left
-        if expr.op == "-" and right == Const(0):
+        if expr.op == "-" and right == Const(Fraction(0)):
             return left
         return Binary(expr.op, left, right)
     if isinstance(expr, Compare):
@@ -389,8 +389,8 @@ class Builder:
         low = self.low
         f = mode_field(instance)
         modes = low.mode_index[instance]
-        self.require(Compare("==", Var(f), Const(modes[edge.source])))
-        self.set(f, Const(modes[edge.target]))
+        self.require(Compare("==", Var(f), Const(Fraction(modes[edge.source]))))
+        self.set(f, Const(Fraction(modes[edge.target])))
         if low.mode_only:
             return
         self.require(low.lower_expr(edge.guard))
@@ -417,17 +417,17 @@ class Builder:
             receivers = tuple(r for r in receivers if r != sender)
         for r in receivers:
             length = self.current(length_field(channel, r))
-            self.require(Compare("<", length, Const(chan.capacity)))
+            self.require(Compare("<", length, Const(Fraction(chan.capacity))))
             for j in range(chan.capacity):
                 name = slot_field(channel, r, j)
-                self.set(name, Ite(Compare("==", length, Const(j)), value, self.current(name)))
-            self.set(length_field(channel, r), Binary("+", length, Const(1)))
+                self.set(name, Ite(Compare("==", length, Const(Fraction(j))), value, self.current(name)))
+            self.set(length_field(channel, r), Binary("+", length, Const(Fraction(1))))
 
     def receive(self, channel: str, variable: str, receiver: str) -> None:
         low = self.low
         chan = low.channels[channel]
         length = self.current(length_field(channel, receiver))
-        self.require(Compare(">=", length, Const(1)))
+        self.require(Compare(">=", length, Const(Fraction(1))))
         value = self.current(slot_field(channel, receiver, 0))
         low.check_assign(variable, value, self)
         self.set(variable, value)
@@ -436,7 +436,7 @@ class Builder:
             self.set(slot_field(channel, receiver, j), v)
         empty = low.empty_slot(channel)
         self.set(slot_field(channel, receiver, chan.capacity - 1), empty)
-        self.set(length_field(channel, receiver), Binary("-", length, Const(1)))
+        self.set(length_field(channel, receiver), Binary("-", length, Const(Fraction(1))))
 
     def finish(
         self,
@@ -534,11 +534,11 @@ class Lowering:
         }
         lo: Fraction | None = None
         hi: Fraction | None = None
-        for a, e in self.network.iter_edges():
+        for _owner, e in self.network.iter_edges():
             for s in e.sends:
                 if s.channel != channel:
                     continue
-                bounds = interval(fold(s.value), ranges)  # type: ignore[arg-type]
+                bounds = interval(fold(s.value), ranges)
                 if bounds is None or not _integral(s.value):
                     raise AnalysisError(
                         f"channel '{channel}' carries '{pretty(s.value)}', which is not a bounded integer; "
@@ -553,7 +553,7 @@ class Lowering:
 
     def empty_slot(self, channel: str) -> Expr:
         lo, _, boolean = self.slot_domain[channel]
-        return Const(False) if boolean else Const(lo)
+        return Const(False) if boolean else Const(Fraction(lo))
 
     def check_assign(self, variable: str, value: Expr, builder: Builder) -> None:
         """Require an int assignment to stay in the variable's domain (else the jump is disabled)."""
@@ -577,12 +577,12 @@ class Lowering:
                 return expr
             if name not in self.ranges:
                 raise AnalysisError(f"'{expr.receiver}' has no queue on channel '{expr.channel}'", expr.span)
-            return Compare(">=", Var(name), Const(1))
+            return Compare(">=", Var(name), Const(Fraction(1)))
         if isinstance(expr, InMode):
             index = self.mode_index.get(expr.automaton, {})
             if expr.mode not in index:
                 raise AnalysisError(f"there is no mode '{expr.automaton}.{expr.mode}'", expr.span)
-            return Compare("==", Var(mode_field(expr.automaton)), Const(index[expr.mode]))
+            return Compare("==", Var(mode_field(expr.automaton)), Const(Fraction(index[expr.mode])))
         if isinstance(expr, (Const,)):
             return expr
         if isinstance(expr, Unary):
@@ -640,14 +640,14 @@ class Lowering:
                 f"{len(members)}); try --symmetry on, or fewer edges with that label"
             )
         for combo in itertools.product(*choices):
-            t = self.joint(label, tuple((m.name, e) for m, e in zip(members, combo)))
+            t = self.joint(label, tuple((m.name, e) for m, e in zip(members, combo, strict=True)))
             if t is not None:
                 yield t
 
     def initial_values(self) -> list[list[int]]:
         """Return, per spec, the initial values it may take."""
         options: list[list[int]] = []
-        for name, lo, hi, boolean in self.specs:
+        for name, lo, hi, _boolean in self.specs:
             if name.endswith("#mode"):
                 inst = name[: -len("#mode")]
                 options.append([self.mode_index[inst][self.initial_mode[inst]]])
@@ -656,8 +656,8 @@ class Lowering:
                 if v.kind is VarKind.BOOL:
                     options.append([int(v.initial_low)] if v.initial_low is not None else [0, 1])
                 else:
-                    low = int(v.initial_low) if v.initial_low is not None else lo  # type: ignore[arg-type]
-                    high = int(v.initial_high) if v.initial_high is not None else hi  # type: ignore[arg-type]
+                    low = int(v.initial_low) if v.initial_low is not None else lo
+                    high = int(v.initial_high) if v.initial_high is not None else hi
                     options.append(list(range(max(low, lo), min(high, hi) + 1)))
             else:
                 options.append([lo])
@@ -676,10 +676,10 @@ class Lowering:
             for i, m in enumerate(a.modes):
                 blocked = TRUE if m.urgent else fold(negate(self.lower_expr(m.invariant)))
                 if blocked != FALSE:
-                    parts.append(conjoin(Compare("==", Var(mode_field(a.name)), Const(i)), blocked))
+                    parts.append(conjoin(Compare("==", Var(mode_field(a.name)), Const(Fraction(i))), blocked))
         for name, _lo, _hi, _b in self.specs:
             if name.endswith("#len"):
-                parts.append(Compare(">=", Var(name), Const(1)))
+                parts.append(Compare(">=", Var(name), Const(Fraction(1))))
         return fold(disjoin(*parts))
 
     def system(
@@ -915,7 +915,7 @@ class Compiler:
 
         def value_of(key: int) -> int:
             env: dict[str, Any] = {}
-            for f, s in zip(fields, shifts):
+            for f, s in zip(fields, shifts, strict=True):
                 raw = (key >> s) & ((1 << f.width) - 1)
                 env[f.name] = bool(raw) if f.boolean else Fraction(raw + f.lo)
             v = evaluate(expr, env)
@@ -929,7 +929,7 @@ class Compiler:
 
         def run(cols: Columns) -> np.ndarray:
             key = np.zeros(cols.n, dtype=_I64)
-            for f, s in zip(fields, shifts):
+            for f, s in zip(fields, shifts, strict=True):
                 key |= cols.raw(f.name) << s
             uniq, inverse = np.unique(key, return_inverse=True)
             vals = np.empty(len(uniq), dtype=_I64)
@@ -976,7 +976,12 @@ def _field_test(p: Expr, fields: Mapping[str, Field]) -> tuple[str, str, int] | 
         for side, other, op in ((p.left, p.right, p.op), (p.right, p.left, _FLIP[p.op])):
             if isinstance(side, Binary) and side.op in ("+", "-") and isinstance(side.left, Var):
                 c, k = _const_int(side.right), _const_int(other)
-                if side.left.name in fields and c is not None and k is not None and not fields[side.left.name].boolean:
+                if (
+                    side.left.name in fields
+                    and c is not None
+                    and k is not None
+                    and not fields[side.left.name].boolean
+                ):
                     return side.left.name, op, k - c if side.op == "+" else k + c
         if isinstance(p.left, Var) and p.left.name in fields and _const_int(p.right) is not None:
             return p.left.name, p.op, _const_int(p.right)  # type: ignore[return-value]
@@ -1112,7 +1117,7 @@ class CompiledTransition:
         if split is None:
             raise ValueError("contradictory")
         fixed, ranges, rest = split
-        consts = {n: Const(bool(v)) if fields[n].boolean else Const(v) for n, v in fixed.items()}
+        consts = {n: Const(bool(v)) if fields[n].boolean else Const(Fraction(v)) for n, v in fixed.items()}
         rest_expr = fold(substitute(conjoin(*rest), consts)) if consts else fold(conjoin(*rest))
         if rest_expr == FALSE:
             raise ValueError("contradictory")
@@ -1144,10 +1149,10 @@ class CompiledTransition:
         # packed tests: (word, mask, op, value); equality tests merged per word
         eq_mask = [0] * words
         eq_pat = [0] * words
-        for n, v in fixed.items():
+        for n, fixed_value in fixed.items():
             f = fields[n]
             eq_mask[f.word] |= f.mask
-            eq_pat[f.word] |= (v - f.lo) << f.offset
+            eq_pat[f.word] |= (fixed_value - f.lo) << f.offset
         tests: list[tuple[int, Any, Any, Any]] = []
         mode_words = {fields[n].word for n in fixed if n.endswith("#mode")}
         for w in sorted(range(words), key=lambda w: (w not in mode_words, w)):
@@ -1205,6 +1210,7 @@ class CompiledTransition:
             for w, mask, op, value in self.tests:
                 hit = op(columns[w] & mask, value)
                 sel = hit if sel is None else (sel & hit)
+            assert sel is not None
             idx = np.flatnonzero(sel)
         else:
             idx = np.arange(rows.shape[0])
@@ -1293,8 +1299,8 @@ def row_hash(rows: np.ndarray) -> np.ndarray:
 
 
 def rows_differ(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Return, per row, whether two arrays of packed rows differ (word by word: faster than ``any(axis=1)``)."""
-    out = a[:, 0] != b[:, 0]
+    """Return, per row, whether two arrays of packed rows differ (word by word: faster than ``any``)."""
+    out: np.ndarray = np.not_equal(a[:, 0], b[:, 0])
     for w in range(1, a.shape[1]):
         out |= a[:, w] != b[:, w]
     return out
@@ -1465,7 +1471,8 @@ class ProgressInfo:
         """Return a one-line summary for a terminal."""
         return (
             f"{self.states:,} states, {self.edges:,} edges, frontier {self.frontier:,}, depth {self.depth}, "
-            f"{self.states_per_second:,.0f} states/s, {self.memory_bytes / 2**20:,.0f} MiB, {self.seconds:.1f} s"
+            f"{self.states_per_second:,.0f} states/s, {self.memory_bytes / 2**20:,.0f} MiB, "
+            f"{self.seconds:.1f} s"
         )
 
 
@@ -1592,7 +1599,7 @@ class Search:
         rows = np.zeros((len(self.system.initial), words), dtype=_U64)
         for i, values in enumerate(self.system.initial):
             packed = [0] * words
-            for f, v in zip(fields, values):
+            for f, v in zip(fields, values, strict=True):
                 packed[f.word] |= (v - f.lo) << f.offset
             rows[i] = packed
         if self.canon is not None:
@@ -1678,13 +1685,21 @@ class Search:
                 break
             if self.progress is not None and now - last_report >= PROGRESS_INTERVAL:
                 last_report = now
-                frontier = sum(h - lo for _, lo, h in pending[head:]) if self.order == "bfs" else sum(
-                    h - lo for _, lo, h in pending
+                frontier = (
+                    sum(h - lo for _, lo, h in pending[head:])
+                    if self.order == "bfs"
+                    else sum(h - lo for _, lo, h in pending)
                 )
                 elapsed = now - start
                 self.progress(
                     ProgressInfo(
-                        self.states, self.edges, frontier, self.depth, elapsed, self.states / elapsed, _rss_now()
+                        self.states,
+                        self.edges,
+                        frontier,
+                        self.depth,
+                        elapsed,
+                        self.states / elapsed,
+                        _rss_now(),
                     )
                 )
         if self.truncated_depth:
@@ -1704,7 +1719,11 @@ class Search:
         return bool(self.stop_at_sink and self.sinks)
 
     def _admit(
-        self, rows: np.ndarray, parent: tuple[int, int, int] | None, depth: int, hashes: np.ndarray | None = None
+        self,
+        rows: np.ndarray,
+        parent: tuple[int, int, int] | None,
+        depth: int,
+        hashes: np.ndarray | None = None,
     ) -> int:
         index = len(self.batches)
         self.batches.append(_Batch(rows, parent, depth))
@@ -1747,7 +1766,9 @@ class Search:
                 moved[idx[diff]] = True
             if weights is not None:
                 if ct.weight is not None:
-                    weights[idx] += ct.weight(cols if cols is not None else Columns(_take(rows, idx), self.fields))
+                    weights[idx] += ct.weight(
+                        cols if cols is not None else Columns(_take(rows, idx), self.fields)
+                    )
                 else:
                     weights[idx] += 1
             if self.canon is not None:
@@ -1769,8 +1790,10 @@ class Search:
         log_edges = self.edge_log is not None and (self.keep_graph or self.logged_edges <= SCC_EDGE_LIMIT)
         if self.pool is not None and n >= PARALLEL_ROWS:
             half = n // 2
-            jobs = [self.pool.submit(self._generate, rows[:half], log_edges),
-                    self.pool.submit(self._generate, rows[half:], log_edges)]
+            jobs = [
+                self.pool.submit(self._generate, rows[:half], log_edges),
+                self.pool.submit(self._generate, rows[half:], log_edges),
+            ]
             parts = [j.result() for j in jobs]
             offsets = [0, half]
         else:
@@ -1780,7 +1803,7 @@ class Search:
         self.edges += count
         moved = parts[0].moved if len(parts) == 1 else np.concatenate([p.moved for p in parts])
         if log_edges and self.edge_log is not None:
-            for p, off in zip(parts, offsets):
+            for p, off in zip(parts, offsets, strict=True):
                 for idx, succ, t in p.edges:
                     self.edge_log.append((b, idx + (lo + off), succ, t))
                     self.logged_edges += idx.size
@@ -1790,7 +1813,7 @@ class Search:
             batch = self.batches[b]
             if batch.weights is None:
                 batch.weights = np.zeros(batch.rows.shape[0], dtype=_I64)
-            for p, off in zip(parts, offsets):
+            for p, off in zip(parts, offsets, strict=True):
                 assert p.weights is not None
                 batch.weights[lo + off : lo + off + p.weights.shape[0]] = p.weights
         sinks = np.flatnonzero(~moved)
@@ -1799,7 +1822,7 @@ class Search:
             self.sink_positions.append((b, sinks + lo))
             room = MAX_WITNESSES - len(self.sinks)
             self.sinks.extend(_Hit(b, lo + int(i)) for i in sinks[:room])
-        for p, off in zip(parts, offsets):
+        for p, off in zip(parts, offsets, strict=True):
             if p.dead is not None and p.dead.size:
                 dead = p.dead + (lo + off)
                 self.deadlock_count += dead.size
@@ -1812,14 +1835,16 @@ class Search:
         if len(found) == 1:
             cand, hashes = found[0].cand, found[0].hashes
         else:
-            cand, hashes = sorted_unique_hashed(np.concatenate([p.cand for p in found]))  # type: ignore[misc]
+            cand, hashes = sorted_unique_hashed(np.concatenate([p.cand for p in found if p.cand is not None]))
         assert cand is not None
         if self.pool is not None and cand.shape[0] >= PARALLEL_ROWS:
             half = cand.shape[0] // 2
             h1 = hashes[:half] if hashes is not None else None
             h2 = hashes[half:] if hashes is not None else None
-            jobs = [self.pool.submit(self.visited.contains, cand[:half], h1),
-                    self.pool.submit(self.visited.contains, cand[half:], h2)]
+            jobs = [
+                self.pool.submit(self.visited.contains, cand[:half], h1),
+                self.pool.submit(self.visited.contains, cand[half:], h2),
+            ]
             fresh = ~np.concatenate([j.result() for j in jobs])
         else:
             fresh = ~self.visited.contains(cand, hashes)
@@ -1829,7 +1854,7 @@ class Search:
     # -- afterwards -------------------------------------------------------------------
 
     def row(self, hit: _Hit) -> np.ndarray:
-        return self.batches[hit.batch].rows[hit.index]
+        return np.asarray(self.batches[hit.batch].rows[hit.index])
 
     def path(self, hit: _Hit) -> list[tuple[np.ndarray, int | None]]:
         """Return ``[(row, command entering it)]`` from an initial state (command ``None``) to ``hit``."""
@@ -1890,7 +1915,7 @@ class Search:
                 idx, succ, _ = ct.fire(row.reshape(1, -1), self.fields)
                 if idx.size == 0:
                     raise AnalysisError("internal error: a trace step is not enabled")
-                return succ[0]
+                return np.asarray(succ[0])
         raise AnalysisError("internal error: unknown command in a trace")
 
     def decode(self, row: np.ndarray) -> dict[str, int]:
@@ -1936,8 +1961,8 @@ class Search:
         dst = np.concatenate(dst_l) if dst_l else np.zeros(0, dtype=_I64)
         if self.batches[0].rows.shape[0] == 1 and _reaches_back(src, dst, n):
             return [], None  # one initial state that every state reaches: one SCC
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
+        from scipy.sparse import coo_matrix  # type: ignore[import-untyped]
+        from scipy.sparse.csgraph import connected_components  # type: ignore[import-untyped]
 
         graph = coo_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(n, n)).tocsr()
         ncomp, labels = connected_components(graph, directed=True, connection="strong")
@@ -2398,7 +2423,8 @@ def _exploration(view: View, search: Search, keep_graph: bool) -> Exploration:
         else:
             comps, _ = found
             sccs = tuple(
-                TerminalScc(size, view.trace(search, search.path(search.hit_of(first)))) for size, first in comps
+                TerminalScc(size, view.trace(search, search.path(search.hit_of(first))))
+                for size, first in comps
             )
     concrete_states, concrete_edges = view.concrete_totals(search)
     concrete_sinks = _concrete_count(view, search, search.sink_positions, search.sink_count)
@@ -2458,7 +2484,7 @@ def _graph(view: View, search: Search) -> ExplicitGraph:
             pos = np.minimum(np.searchsorted(skeys, sk), len(skeys) - 1)
             label = search.system.transitions[t].label
             src = offsets[bb] + idx
-            for s, d, ok in zip(src.tolist(), order[pos].tolist(), (skeys[pos] == sk).tolist()):
+            for s, d, ok in zip(src.tolist(), order[pos].tolist(), (skeys[pos] == sk).tolist(), strict=True):
                 if ok:
                     edges.append((s, d, label))
     initial = tuple(range(search.batches[0].rows.shape[0])) if search.batches else ()
@@ -2534,7 +2560,9 @@ def _three(expr: Expr, fields: frozenset[str]) -> tuple[Expr, Expr]:
         may = disjoin(conjoin(c_may, a_may), conjoin(negate(c_must), b_may))
         must = disjoin(conjoin(c_must, a_must), conjoin(negate(c_may), b_must), conjoin(a_must, b_must))
         return may, must
-    known = not any(isinstance(n, (Available, InMode)) for n in iter_nodes(expr)) and free_vars(expr) <= fields
+    known = (
+        not any(isinstance(n, (Available, InMode)) for n in iter_nodes(expr)) and free_vars(expr) <= fields
+    )
     if known:
         return expr, expr
     return TRUE, FALSE
@@ -2599,11 +2627,21 @@ def check_property(
     details = _details(view, search)
     seconds = time.perf_counter() - started
 
-    def result(status: Status, reason: str | None = None, trace: Trace | None = None,
-               complete: bool | None = None) -> CheckResult:
+    def result(
+        status: Status, reason: str | None = None, trace: Trace | None = None, complete: bool | None = None
+    ) -> CheckResult:
         return CheckResult(
-            prop.name, text, status, method, reason=reason, trace=trace, bound=prop.within,
-            complete=complete, expect=prop.expect, seconds=seconds, details=details,
+            prop.name,
+            text,
+            status,
+            method,
+            reason=reason,
+            trace=trace,
+            bound=prop.within,
+            complete=complete,
+            expect=prop.expect,
+            seconds=seconds,
+            details=details,
         )
 
     exhausted = search.complete
@@ -2612,15 +2650,26 @@ def check_property(
         if graph_only:
             if search.sinks:
                 trace = view.trace(search, search.path(search.sinks[0]))
-                return result(Status.VIOLATED, "a reachable mode of the mode graph has no edge leaving it "
-                              "(a sink; guards ignored)", trace, True)
+                return result(
+                    Status.VIOLATED,
+                    "a reachable mode of the mode graph has no edge leaving it (a sink; guards ignored)",
+                    trace,
+                    True,
+                )
             if exhausted or bounded_only:
-                return result(Status.UNKNOWN, "no sink in the mode graph; the mode graph ignores guards, so "
-                              "it cannot exclude deadlocks", None, False)
+                return result(
+                    Status.UNKNOWN,
+                    "no sink in the mode graph; the mode graph ignores guards, so "
+                    "it cannot exclude deadlocks",
+                    None,
+                    False,
+                )
             return result(Status.UNKNOWN, _limit_reason(search, max_states, timeout), None, False)
         if search.deadlocks:
             trace = view.trace(search, search.path(search.deadlocks[0]))
-            return result(Status.VIOLATED, "a reachable state has no enabled jump and time cannot pass", trace, True)
+            return result(
+                Status.VIOLATED, "a reachable state has no enabled jump and time cannot pass", trace, True
+            )
         if exhausted:
             return result(Status.HOLDS, None, None, True)
         if bounded_only:
@@ -2633,13 +2682,21 @@ def check_property(
         if found is not None:
             trace = view.trace(search, search.path(found))
             mode = ", ".join(m for _, m in trace.steps[-1].mode)
-            return result(Status.UNKNOWN, f"the predicate may hold in reachable mode ({mode}); the mode graph "
-                          "ignores guards", trace, False)
+            return result(
+                Status.UNKNOWN,
+                f"the predicate may hold in reachable mode ({mode}); the mode graph ignores guards",
+                trace,
+                False,
+            )
         if exhausted or bounded_only:
             within = f" within {prop.within} jumps" if bounded_only else ""
             status = Status.VIOLATED if positive else Status.HOLDS
-            return result(status, f"the predicate is false in every mode reachable in the mode graph{within}",
-                          None, exhausted)
+            return result(
+                status,
+                f"the predicate is false in every mode reachable in the mode graph{within}",
+                None,
+                exhausted,
+            )
         return result(Status.UNKNOWN, _limit_reason(search, max_states, timeout), None, False)
     if found is not None:
         trace = view.trace(search, search.path(found))

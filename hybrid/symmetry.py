@@ -30,7 +30,7 @@ from __future__ import annotations
 import logging
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Any
@@ -49,8 +49,6 @@ from hybrid.explicit import (
     View,
     decode_state,
     fold,
-    length_field,
-    mode_field,
     replay,
 )
 from hybrid.expr import (
@@ -180,7 +178,12 @@ def skeleton(automaton: Automaton) -> tuple[Any, list[str]]:
         for v in automaton.variables
     )
     modes = tuple(
-        (m.name, tuple((var(f.variable), ex(f.rate), ex(f.rate_max)) for f in m.flows), ex(m.invariant), m.urgent)
+        (
+            m.name,
+            tuple((var(f.variable), ex(f.rate), ex(f.rate_max)) for f in m.flows),
+            ex(m.invariant),
+            m.urgent,
+        )
         for m in automaton.modes
     )
     edges = tuple(
@@ -211,7 +214,7 @@ class Renamer:
     def __init__(self, groups: Sequence[SymmetryGroup], perms: Sequence[Sequence[int]]) -> None:
         self.names: dict[str, str] = {}
         self.instances: dict[str, str] = {}
-        for g, perm in zip(groups, perms):
+        for g, perm in zip(groups, perms, strict=True):
             for i, m in enumerate(g.members):
                 self.instances[m] = g.members[perm[i]]
             for fam in g.families:
@@ -275,7 +278,11 @@ class Renamer:
             replace(
                 m,
                 flows=tuple(
-                    Flow(self.name(f.variable), self.expr(f.rate), self.expr(f.rate_max) if f.rate_max else None)
+                    Flow(
+                        self.name(f.variable),
+                        self.expr(f.rate),
+                        self.expr(f.rate_max) if f.rate_max else None,
+                    )
                     for f in m.flows
                 ),
                 invariant=self.expr(m.invariant),
@@ -283,8 +290,13 @@ class Renamer:
             for m in a.modes
         )
         variables = tuple(replace(v, name=self.name(v.name)) for v in a.variables)
-        return replace(a, name=self.name(a.name), variables=variables, modes=modes,
-                       edges=tuple(self.edge(e) for e in a.edges))
+        return replace(
+            a,
+            name=self.name(a.name),
+            variables=variables,
+            modes=modes,
+            edges=tuple(self.edge(e) for e in a.edges),
+        )
 
     def channel(self, c: Channel) -> Channel:
         return replace(c, name=self.name(c.name))
@@ -318,7 +330,9 @@ def _same_automaton(a: Automaton, b: Automaton) -> bool:
     return ma == mb and Counter(a.edges) == Counter(b.edges)
 
 
-def _queues_touched(network: Network, receivers: dict[str, tuple[str, ...]], inst: str, edge: Edge) -> set[tuple[str, str]]:
+def _queues_touched(
+    network: Network, receivers: dict[str, tuple[str, ...]], inst: str, edge: Edge
+) -> set[tuple[str, str]]:
     channels = {c.name: c for c in network.channels}
     out: set[tuple[str, str]] = set()
     for a in edge.actions:
@@ -357,8 +371,10 @@ def find_groups(
             continue
         if template is not None and len(items) < total:
             others = [a.name for a in by_template[template] if a.name not in {x[0].name for x in items}]
-            notes.append(f"{', '.join(others[:3])}{' ...' if len(others) > 3 else ''} of template {template} "
-                         "differ from the others (a constant, an initial value or the structure)")
+            notes.append(
+                f"{', '.join(others[:3])}{' ...' if len(others) > 3 else ''} of template {template} "
+                "differ from the others (a constant, an initial value or the structure)"
+            )
         group = _align(network, items, notes)
         if group is not None:
             groups.append(group)
@@ -406,10 +422,12 @@ def _align(
             value, size = classes.most_common(1)[0]
             if size < 2:
                 break
-            dropped = [m[0].name for m, x in zip(members, v) if x != value]
-            notes.append(f"{', '.join(dropped[:3])}{' ...' if len(dropped) > 3 else ''} use names the others "
-                         f"do not share (e.g. '{[x for x in v if x != value][0]}'); reduced the symmetric subset")
-            members = [m for m, x in zip(members, v) if x == value]
+            dropped = [m[0].name for m, x in zip(members, v, strict=True) if x != value]
+            notes.append(
+                f"{', '.join(dropped[:3])}{' ...' if len(dropped) > 3 else ''} use names the others "
+                f"do not share (e.g. '{[x for x in v if x != value][0]}'); reduced the symmetric subset"
+            )
+            members = [m for m, x in zip(members, v, strict=True) if x == value]
             split = True
             break
         else:
@@ -425,12 +443,16 @@ def _align(
             for x in shared | in_families:
                 head = x.partition(".")[0]
                 if head in names:
-                    notes.append(f"instances of {members[0][0].template} read each other's variables "
-                                 f"('{x}'); no symmetry")
+                    notes.append(
+                        f"instances of {members[0][0].template} read each other's variables "
+                        f"('{x}'); no symmetry"
+                    )
                     return None
             if shared & in_families:
-                notes.append(f"'{sorted(shared & in_families)[0]}' is shared by all instances and also used "
-                             "per instance; no symmetry")
+                notes.append(
+                    f"'{sorted(shared & in_families)[0]}' is shared by all instances and also used "
+                    "per instance; no symmetry"
+                )
                 return None
             return SymmetryGroup(
                 members[0][0].template,
@@ -464,8 +486,10 @@ def _check_invariance(
         try:
             ren = Renamer([group], [perm])
         except RenameConflict as conflict:
-            return (f"'{conflict.args[0]}' does not move consistently when instances of {group.template} are "
-                    "exchanged (a ring or another order among them); no symmetry")
+            return (
+                f"'{conflict.args[0]}' does not move consistently when instances of {group.template} are "
+                "exchanged (a ring or another order among them); no symmetry"
+            )
         for a in others:
             if not _same_automaton(ren.automaton(a), a):
                 return f"instance {a.name} treats the instances of {group.template} differently; no symmetry"
@@ -477,7 +501,9 @@ def _check_invariance(
                     return f"channel {c.name} differs from {renamed.name}; no symmetry"
         for p in predicates:
             if normal(ren.expr(p)) != normal(p):
-                return f"the property distinguishes instances of {group.template}; no symmetry reduction for it"
+                return (
+                    f"the property distinguishes instances of {group.template}; no symmetry reduction for it"
+                )
     if not mode_only:
         by_label: dict[str, list[tuple[str, Edge]]] = {}
         for a in network.automata:
@@ -491,10 +517,12 @@ def _check_invariance(
             for inst, e in parts:
                 touched.setdefault(inst, set()).update(_queues_touched(network, receivers, inst, e))
             seen: set[tuple[str, str]] = set()
-            for inst, queues in touched.items():
+            for queues in touched.values():
                 if seen & queues:
-                    return (f"the joint jump on '{label}' passes messages between its participants, so its effect "
-                            "depends on instance order; no symmetry")
+                    return (
+                        f"the joint jump on '{label}' passes messages between its participants, so its "
+                        "effect depends on instance order; no symmetry"
+                    )
                 seen |= queues
     return None
 
@@ -534,7 +562,7 @@ def _multiplicities_of_counts(counts: np.ndarray, totals: Sequence[tuple[int, sl
     for k, row in enumerate(rows):
         if prev is not None:
             up, down, terms = 1, 1, 0
-            for c, p in zip(row, prev):
+            for c, p in zip(row, prev, strict=True):
                 if c < p:
                     terms += p - c
                     for x in range(c + 1, p + 1):
@@ -579,10 +607,10 @@ class _CounterBuilder:
 
     def single(self, b: Builder, gi: int, edge: Edge) -> Expr:
         src, tgt = count_field(gi, edge.source), count_field(gi, edge.target)
-        b.require(Compare(">=", b.current(src), Const(1)))
+        b.require(Compare(">=", b.current(src), Const(Fraction(1))))
         if src != tgt:
-            b.set(src, Binary("-", b.current(src), Const(1)))
-            b.set(tgt, Binary("+", b.current(tgt), Const(1)))
+            b.set(src, Binary("-", b.current(src), Const(Fraction(1))))
+            b.set(tgt, Binary("+", b.current(tgt), Const(Fraction(1))))
         if not self.mode_only:
             b.require(self.low.lower_expr(edge.guard))
             for action in edge.actions:
@@ -600,20 +628,20 @@ class _CounterBuilder:
         for m in rep.modes:
             c = Var(count_field(gi, m.name))
             if m.name not in chosen:
-                b.require(Compare("==", c, Const(0)))
+                b.require(Compare("==", c, Const(Fraction(0))))
                 sums[m.name].append(c)
                 continue
             e = rep.edges[chosen[m.name]]
             if not self.mode_only and e.guard != TRUE:
-                b.require(disjoin(Compare("==", c, Const(0)), self.low.lower_expr(e.guard)))
+                b.require(disjoin(Compare("==", c, Const(Fraction(0))), self.low.lower_expr(e.guard)))
             sums[e.target].append(c)
             if e.target != m.name:
-                moved.append(Compare(">=", c, Const(1)))
+                moved.append(Compare(">=", c, Const(Fraction(1))))
         for m in rep.modes:
             parts = sums[m.name]
-            value: Expr = Const(0)
+            value: Expr = Const(Fraction(0))
             for p in parts:
-                value = p if value == Const(0) else Binary("+", value, p)
+                value = p if value == Const(Fraction(0)) else Binary("+", value, p)
             b.set(count_field(gi, m.name), value)
         return fold(disjoin(*moved)), chosen
 
@@ -625,8 +653,8 @@ class _CounterBuilder:
             for k, e in enumerate(rep.edges):
                 if e.label is None:
                     b = Builder(self.low)
-                    weight = self.single(b, gi, e)
-                    t = b.finish(None, ((rep.name, e),), weight, None, (("single", gi, k),))
+                    one = self.single(b, gi, e)
+                    t = b.finish(None, ((rep.name, e),), one, None, (("single", gi, k),))
                     if t is not None:
                         transitions.append(t)
         for label, autos in sorted(participants.items()):
@@ -651,7 +679,9 @@ class _CounterBuilder:
                         skip = True  # an image of the transitions of member 0
                     family[gi] = 0
                 else:
-                    raise AnalysisError(f"internal error: label '{label}' is shared by some robots of a group")
+                    raise AnalysisError(
+                        f"internal error: label '{label}' is shared by some robots of a group"
+                    )
             if skip:
                 continue
             choices: list[list[tuple[str, Any]]] = []
@@ -685,12 +715,14 @@ class _CounterBuilder:
                     mv, chosen = self.every(b, gi, label)
                     moves.append(mv)
                     tag.append(("every", gi, chosen))
-                t = b.finish(label, tuple(parts), weight, fold(disjoin(*moves)) if moves else None, tuple(tag))
+                t = b.finish(
+                    label, tuple(parts), weight, fold(disjoin(*moves)) if moves else None, tuple(tag)
+                )
                 if t is not None:
                     transitions.append(t)
         extra_specs = []
         extra_initial = []
-        for gi, (g, rep) in enumerate(zip(self.groups, self.reps)):
+        for gi, (g, rep) in enumerate(zip(self.groups, self.reps, strict=True)):
             for m in rep.modes:
                 extra_specs.append((count_field(gi, m.name), 0, len(g.members), False))
                 extra_initial.append([len(g.members) if m.name == rep.initial else 0])
@@ -701,7 +733,9 @@ class _CounterBuilder:
                 for m in rep.modes:
                     stuck = TRUE if m.urgent else fold(negate(self.low.lower_expr(m.invariant)))
                     if stuck != FALSE:
-                        parts_b.append(conjoin(Compare(">=", Var(count_field(gi, m.name)), Const(1)), stuck))
+                        parts_b.append(
+                            conjoin(Compare(">=", Var(count_field(gi, m.name)), Const(Fraction(1))), stuck)
+                        )
             blocked = fold(disjoin(*parts_b))
         return self.low.system(transitions, extra_specs, extra_initial, time_blocked=blocked)
 
@@ -748,7 +782,9 @@ class CounterView(View):
     reduction = "counter"
     weighted = True
 
-    def __init__(self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo) -> None:
+    def __init__(
+        self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo
+    ) -> None:
         builder = _CounterBuilder(network, groups, mode_only)
         system = builder.system()
         super().__init__(network, builder.low, system)
@@ -759,7 +795,7 @@ class CounterView(View):
         self.count_fields = [count_field(gi, m.name) for gi, rep in enumerate(self.reps) for m in rep.modes]
         self.totals: list[tuple[int, slice]] = []
         start = 0
-        for g, rep in zip(groups, self.reps):
+        for g, rep in zip(groups, self.reps, strict=True):
             self.totals.append((len(g.members), slice(start, start + len(rep.modes))))
             start += len(rep.modes)
 
@@ -774,13 +810,13 @@ class CounterView(View):
             if expr.mode not in names:
                 raise AnalysisError(f"there is no mode '{expr.automaton}.{expr.mode}'", expr.span)
             k = names.index(expr.mode)
-            before: Expr = Const(0)
+            before: Expr = Const(Fraction(0))
             for m in names[:k]:
                 before = Binary("+", before, Var(count_field(gi, m)))
             upto = Binary("+", before, Var(count_field(gi, expr.mode)))
             # robots are listed by mode in the canonical representative: position i is in
             # mode k when the robots in earlier modes number at most i and up to k more than i
-            return conjoin(Compare("<=", before, Const(i)), Compare("<", Const(i), upto))
+            return conjoin(Compare("<=", before, Const(Fraction(i))), Compare("<", Const(Fraction(i)), upto))
         if isinstance(expr, Unary):
             return Unary(expr.op, self._ranks(expr.operand))
         if isinstance(expr, (Binary, Compare)):
@@ -808,11 +844,18 @@ class CounterView(View):
     def concrete_totals(self, search: Search) -> tuple[int, int]:
         rows = search.all_rows()
         mult = self.multiplicities(search, rows)
-        weights = np.concatenate(
-            [b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64) for b in search.batches]
-        ) if search.batches else np.zeros(0, dtype=np.int64)
+        weights = (
+            np.concatenate(
+                [
+                    b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64)
+                    for b in search.batches
+                ]
+            )
+            if search.batches
+            else np.zeros(0, dtype=np.int64)
+        )
         states = sum(mult)
-        edges = sum(m * w for m, w in zip(mult, weights.tolist()) if w)
+        edges = sum(m * w for m, w in zip(mult, weights.tolist(), strict=True) if w)
         return states, edges
 
     def _base(self, search: Search, row: np.ndarray) -> ConcreteState:
@@ -824,7 +867,7 @@ class CounterView(View):
         """Return the concrete state with robots placed by rank (the first ones in the first modes)."""
         state = self._base(search, row)
         values = search.decode(row)
-        for gi, (g, rep) in enumerate(zip(self.groups, self.reps)):
+        for gi, (g, rep) in enumerate(zip(self.groups, self.reps, strict=True)):
             pos = 0
             for m in rep.modes:
                 for _ in range(values[count_field(gi, m.name)]):
@@ -837,7 +880,7 @@ class CounterView(View):
         order = {a.name: k for k, a in enumerate(network.automata)}
         start = self._base(search, path[0][0])
         modes: list[list[str]] = []
-        for g, rep in zip(self.groups, self.reps):
+        for g, rep in zip(self.groups, self.reps, strict=True):
             modes.append([rep.initial] * len(g.members))
             for m in g.members:
                 start.modes[m] = rep.initial
@@ -850,8 +893,11 @@ class CounterView(View):
             perms: list[list[int]] = [list(range(len(g.members))) for g in self.groups]
             parts: list[tuple[str, Edge]] = []
             # commands among non-members only carry no tag: their parts are concrete already
-            tags = tr.tag if tr.tag is not None else tuple(("inst", i, e) for i, e in tr.parts)
+            tags: tuple[Any, ...] = (
+                tr.tag if tr.tag is not None else tuple(("inst", i, e) for i, e in tr.parts)
+            )
             picked: dict[int, int] = {}
+            item: Any
             for item in tags:
                 if item[0] == "single":
                     _, gi, k = item
@@ -894,8 +940,9 @@ class CounterView(View):
         return replay(network, start, jumps, self.mode_only, expected)
 
 
-def _image_edge(network: Network, ren: Renamer, members: set[str], inst: str, edge: Edge,
-                mode_only: bool) -> tuple[str, Edge]:
+def _image_edge(
+    network: Network, ren: Renamer, members: set[str], inst: str, edge: Edge, mode_only: bool
+) -> tuple[str, Edge]:
     """Return the instance and edge that ``(inst, edge)`` becomes under the renaming."""
     source = automaton_of(network, inst)
     target = automaton_of(network, ren.name(inst))
@@ -929,7 +976,9 @@ class SortedView(View):
     reduction = "sorted-local"
     weighted = True
 
-    def __init__(self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo) -> None:
+    def __init__(
+        self, network: Network, groups: Sequence[SymmetryGroup], mode_only: bool, info: SymmetryInfo
+    ) -> None:
         low = Lowering(network, mode_only)
         blocks = [self._blocks(low, g) for g in groups]
         units = [block for group_blocks in blocks for block in group_blocks]
@@ -1035,7 +1084,11 @@ class SortedView(View):
         for gi, g in enumerate(self.groups):
             blocks = np.sort(self._extract(rows, gi), axis=1)
             eq = blocks[:, 1:] == blocks[:, :-1]
-            keys = np.ascontiguousarray(eq).view(np.dtype((np.void, eq.shape[1]))).reshape(-1) if eq.shape[1] else None
+            keys = (
+                np.ascontiguousarray(eq).view(np.dtype((np.void, eq.shape[1]))).reshape(-1)
+                if eq.shape[1]
+                else None
+            )
             cache: dict[bytes, int] = {}
             for r in range(n):
                 key = bytes(keys[r]) if keys is not None else b""
@@ -1056,10 +1109,17 @@ class SortedView(View):
     def concrete_totals(self, search: Search) -> tuple[int, int]:
         rows = search.all_rows()
         mult = self.multiplicities(search, rows)
-        weights = np.concatenate(
-            [b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64) for b in search.batches]
-        ) if search.batches else np.zeros(0, dtype=np.int64)
-        return sum(mult), sum(m * w for m, w in zip(mult, weights.tolist()) if w)
+        weights = (
+            np.concatenate(
+                [
+                    b.weights if b.weights is not None else np.zeros(b.rows.shape[0], dtype=np.int64)
+                    for b in search.batches
+                ]
+            )
+            if search.batches
+            else np.zeros(0, dtype=np.int64)
+        )
+        return sum(mult), sum(m * w for m, w in zip(mult, weights.tolist(), strict=True) if w)
 
     def representative(self, search: Search, row: np.ndarray) -> ConcreteState:
         return self.concrete(search.decode(row))
@@ -1112,7 +1172,9 @@ def _describe(groups: Sequence[SymmetryGroup]) -> str:
     parts = []
     for g in groups:
         name = g.template or "one automaton"
-        parts.append(f"{len(g.members)} interchangeable instances of {name} ({g.members[0]} .. {g.members[-1]})")
+        parts.append(
+            f"{len(g.members)} interchangeable instances of {name} ({g.members[0]} .. {g.members[-1]})"
+        )
     return "; ".join(parts)
 
 
@@ -1136,8 +1198,9 @@ def reduced_view(
     extra = f" ({'; '.join(notes)})" if notes else ""
     why_not = [w for w in (_counter_possible(network, g, mode_only) for g in groups) if w is not None]
     if not why_not:
-        info = SymmetryInfo("counter", f"counter abstraction: {_describe(groups)}{extra}",
-                            tuple(g.members for g in groups))
+        info = SymmetryInfo(
+            "counter", f"counter abstraction: {_describe(groups)}{extra}", tuple(g.members for g in groups)
+        )
         return CounterView(network, groups, mode_only, info), info.reason
     reason = f"sorted local states ({why_not[0]}): {_describe(groups)}{extra}"
     info = SymmetryInfo("sorted-local", reason, tuple(g.members for g in groups))

@@ -125,7 +125,7 @@ class Reference:
             members = [i for i, a in enumerate(self.net.automata) if label in a.alphabet]
             choices = [[e for e in self.net.automata[i].edges if e.label == label] for i in members]
             for combo in itertools.product(*choices):
-                out.append((label, list(zip(members, combo))))
+                out.append((label, list(zip(members, combo, strict=True))))
         return out
 
     def env(self, state: State) -> tuple[dict[str, Any], dict[str, str], Any]:
@@ -252,12 +252,16 @@ def discrete_networks(draw: st.DrawFn) -> Network:
         bools = [f"{name}.b{j}" for j in range(draw(st.integers(0, 1)))]
         ints = [f"{name}.i{j}" for j in range(draw(st.integers(0, 1)))]
         variables = [Variable(b, VarKind.BOOL, False, False) for b in bools]
-        variables += [Variable(i, VarKind.INT, Fraction(0), Fraction(0), Fraction(0), Fraction(2)) for i in ints]
+        variables += [
+            Variable(i, VarKind.INT, Fraction(0), Fraction(0), Fraction(0), Fraction(2)) for i in ints
+        ]
 
-        def atom() -> Expr:
+        def atom(bools: list[str] = bools, ints: list[str] = ints, name: str = name) -> Expr:
             options: list[Expr] = [TRUE]
             options += [Var(b) for b in bools] + [Unary("not", Var(b)) for b in bools]
-            options += [Compare(op, Var(i), Const(c)) for i in ints for op in ("<", "==", ">=") for c in (0, 1, 2)]
+            options += [
+                Compare(op, Var(i), Const(c)) for i in ints for op in ("<", "==", ">=") for c in (0, 1, 2)
+            ]
             mine = [c for c, rs in receiver_of.items() if name in rs]
             options += [Available(c, name) for c in mine]
             return draw(st.sampled_from(options))
@@ -279,9 +283,13 @@ def discrete_networks(draw: st.DrawFn) -> Network:
                 elif choice == 2 and channels:
                     c = draw(st.sampled_from(channels))
                     if c.message_type is VarKind.BOOL:
-                        value: Expr = Var(bools[0]) if bools and draw(st.booleans()) else Const(draw(st.booleans()))
+                        value: Expr = (
+                            Var(bools[0]) if bools and draw(st.booleans()) else Const(draw(st.booleans()))
+                        )
                     else:
-                        value = Var(ints[0]) if ints and draw(st.booleans()) else Const(draw(st.integers(0, 2)))
+                        value = (
+                            Var(ints[0]) if ints and draw(st.booleans()) else Const(draw(st.integers(0, 2)))
+                        )
                     actions.append(Send(c.name, value))
                 elif choice == 3:
                     mine = [c for c in channels if name in receiver_of[c.name]]
@@ -294,12 +302,22 @@ def discrete_networks(draw: st.DrawFn) -> Network:
             edges.append(Edge(src, dst, guard, tuple(actions), label))
         # every receiver of a channel must read it somewhere (the network's receivers rule)
         for c, rs in receiver_of.items():
-            if name in rs and not any(
-                isinstance(x, Receive) and x.channel == c for e in edges for x in e.actions
-            ) and not any(isinstance(node, Available) and node.channel == c for e in edges for node in _nodes(e.guard)):
+            if (
+                name in rs
+                and not any(isinstance(x, Receive) and x.channel == c for e in edges for x in e.actions)
+                and not any(
+                    isinstance(node, Available) and node.channel == c
+                    for e in edges
+                    for node in _nodes(e.guard)
+                )
+            ):
                 edges.append(Edge(modes_n[0], modes_n[0], Available(c, name)))
         modes = tuple(
-            Mode(m, invariant=draw(st.sampled_from([TRUE, atom()])), urgent=draw(st.booleans()) and draw(st.booleans()))
+            Mode(
+                m,
+                invariant=draw(st.sampled_from([TRUE, atom()])),
+                urgent=draw(st.booleans()) and draw(st.booleans()),
+            )
             for m in modes_n
         )
         automata.append(Automaton(name, tuple(variables), modes, tuple(edges), modes_n[0]))
@@ -387,7 +405,9 @@ def test_mode_graph_matches_compose(net: Network) -> None:
 
 def test_terminal_scc() -> None:
     """A closed cycle that is not the whole graph is a terminal SCC, with a trace to it."""
-    a = Automaton("a", (), (Mode("p"), Mode("q"), Mode("r")), (Edge("p", "q"), Edge("q", "r"), Edge("r", "q")), "p")
+    a = Automaton(
+        "a", (), (Mode("p"), Mode("q"), Mode("r")), (Edge("p", "q"), Edge("q", "r"), Edge("r", "q")), "p"
+    )
     e = explicit.explore(Network((a,)), mode_only=True)
     assert e.terminal_sccs is not None and [c.size for c in e.terminal_sccs] == [2]
     assert [m for _, m in e.terminal_sccs[0].trace.steps[-1].mode] == ["q"]
@@ -459,7 +479,11 @@ def test_max_states_gives_unknown() -> None:
     e = explicit.explore(m3(10), mode_only=True, symmetry="off", max_states=100)
     assert not e.complete and e.reason == "max-states" and e.states == 100
     net = m3(6, ready=True)
-    prop = Property("never", PropertyKind.UNREACHABLE, BoolOp("and", (InMode("robot[1]", "Lost"), InMode("robot[1]", "Dock"))))
+    prop = Property(
+        "never",
+        PropertyKind.UNREACHABLE,
+        BoolOp("and", (InMode("robot[1]", "Lost"), InMode("robot[1]", "Dock"))),
+    )
     r = explicit.check_property(net, prop, max_states=10, symmetry="off")
     assert r.status is Status.UNKNOWN and "state limit" in (r.reason or "")
     r = explicit.check_property(net, prop, max_states=10)
@@ -484,7 +508,9 @@ def test_progress_callback(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_continuous_needs_mode_only() -> None:
     """Continuous variables: full exploration is refused, the mode graph is fine."""
     x = Variable("a.x", VarKind.REAL, Fraction(0), Fraction(0))
-    a = Automaton("a", (x,), (Mode("p"), Mode("q")), (Edge("p", "q", Compare(">", Var("a.x"), Const(1))),), "p")
+    a = Automaton(
+        "a", (x,), (Mode("p"), Mode("q")), (Edge("p", "q", Compare(">", Var("a.x"), Const(1))),), "p"
+    )
     net = Network((a,))
     with pytest.raises(AnalysisError, match="mode_only"):
         explicit.explore(net)
@@ -499,10 +525,14 @@ def test_mode_graph_verdicts() -> None:
     never_r = Property("r", PropertyKind.UNREACHABLE, InMode("a", "r"))
     r = explicit.check_property(net, never_r)
     assert r.status is Status.HOLDS and r.method == "mode-graph"
-    maybe = Property("x", PropertyKind.REACHABLE, BoolOp("and", (InMode("a", "q"), Compare(">", Var("a.x"), Const(2)))))
+    maybe = Property(
+        "x", PropertyKind.REACHABLE, BoolOp("and", (InMode("a", "q"), Compare(">", Var("a.x"), Const(2))))
+    )
     r = explicit.check_property(net, maybe)
     assert r.status is Status.UNKNOWN and "ignores guards" in (r.reason or "")
-    impossible = Property("y", PropertyKind.REACHABLE, BoolOp("and", (InMode("a", "r"), Compare(">", Var("a.x"), Const(2)))))
+    impossible = Property(
+        "y", PropertyKind.REACHABLE, BoolOp("and", (InMode("a", "r"), Compare(">", Var("a.x"), Const(2))))
+    )
     assert explicit.check_property(net, impossible).status is Status.VIOLATED
     r = explicit.check_property(net, Property("d", PropertyKind.DEADLOCK_FREE))
     assert r.status is Status.VIOLATED and r.trace is not None and r.trace.kind == "mode-path"
@@ -551,7 +581,12 @@ def test_exact_arithmetic_is_tabulated() -> None:
     n = Var("a.n")
     v = Variable("a.n", VarKind.INT, Fraction(0), Fraction(0), Fraction(0), Fraction(4))
     edges = (
-        Edge("p", "p", Compare("<", Binary("/", n, Const(2)), Const(2)), (Assign("a.n", Binary("+", n, Const(1))),)),
+        Edge(
+            "p",
+            "p",
+            Compare("<", Binary("/", n, Const(2)), Const(2)),
+            (Assign("a.n", Binary("+", n, Const(1))),),
+        ),
         Edge("p", "q", TRUE, (Assign("a.n", Binary("/", n, Const(2))),)),
     )
     net = Network((Automaton("a", (v,), (Mode("p"), Mode("q")), edges, "p"),))
@@ -612,7 +647,11 @@ def test_small_chunks_and_wide_states(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(explicit, "PARALLEL_ROWS", 100)  # halves of a chunk in two threads
     chunked = explicit.explore(net, symmetry="off")
     assert (chunked.states, chunked.edges, chunked.depth) == (whole.states, whole.edges, whole.depth)
-    prop = Property("all", PropertyKind.REACHABLE, BoolOp("and", tuple(InMode(f"robot[{i}]", "Lost") for i in range(1, 9))))
+    prop = Property(
+        "all",
+        PropertyKind.REACHABLE,
+        BoolOp("and", tuple(InMode(f"robot[{i}]", "Lost") for i in range(1, 9))),
+    )
     r = explicit.check_property(net, prop, symmetry="off")
     assert r.status is Status.HOLDS and r.trace is not None and len(r.trace) == 1 + 8 + 8 * 7 + 1 + 8
 
@@ -621,18 +660,28 @@ def test_hash_collisions_stay_exact(monkeypatch: pytest.MonkeyPatch) -> None:
     """With a hash that collides all the time, multi-word deduplication is still exact."""
     autos = []
     for i in range(40):
-        edges = (Edge("a", "b", label="go"), Edge("b", "c"), Edge("c", "a", label="back")) if i < 3 else (
-            Edge("a", "b", label="go"), Edge("b", "c", label="next"), Edge("c", "a", label="back"))
+        edges = (
+            (Edge("a", "b", label="go"), Edge("b", "c"), Edge("c", "a", label="back"))
+            if i < 3
+            else (Edge("a", "b", label="go"), Edge("b", "c", label="next"), Edge("c", "a", label="back"))
+        )
         autos.append(Automaton(f"x{i}", (), tuple(Mode(m) for m in "abc"), edges, "a"))
     net = Network(tuple(autos))
     honest = explicit.explore(net, mode_only=True, symmetry="off")
     monkeypatch.setattr(explicit, "row_hash", lambda rows: rows[:, 0] & explicit._U64(1))
     colliding = explicit.explore(net, mode_only=True, symmetry="off")
-    assert (colliding.states, colliding.edges) == (honest.states, honest.edges) == (len(explore_modes(net).modes), colliding.edges)
+    assert (
+        (colliding.states, colliding.edges)
+        == (honest.states, honest.edges)
+        == (len(explore_modes(net).modes), colliding.edges)
+    )
     rows = explicit.sorted_unique(np.array([[1, 2], [9, 2], [1, 2], [1, 3], [9, 2], [3, 3]], dtype=np.uint64))
     assert sorted(map(tuple, rows.tolist())) == [(1, 2), (1, 3), (3, 3), (9, 2)]
     visited = explicit.Visited(2)
     visited.add(rows)
     probe = explicit.sorted_unique(np.array([[1, 3], [5, 3], [9, 2]], dtype=np.uint64))
-    assert dict(zip(map(tuple, probe.tolist()), visited.contains(probe).tolist())) == {
-        (1, 3): True, (5, 3): False, (9, 2): True}
+    assert dict(zip(map(tuple, probe.tolist()), visited.contains(probe).tolist(), strict=True)) == {
+        (1, 3): True,
+        (5, 3): False,
+        (9, 2): True,
+    }

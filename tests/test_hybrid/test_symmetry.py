@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from hybrid import explicit, symmetry
 from hybrid.evaluate import evaluate
-from hybrid.expr import TRUE, Available, BoolOp, Compare, Const, Expr, InMode, Unary, Var
+from hybrid.expr import TRUE, Available, BoolOp, Const, Expr, InMode, Unary, Var
 from hybrid.model import (
     Assign,
     Automaton,
@@ -72,8 +72,12 @@ def symmetric_networks(draw: st.DrawFn) -> tuple[Network, list[str], list[str]]:
         edges = []
         for src, dst, kind, guard, action in template:
             label = {"private": None, "shared": "s", "family": f"f[{i}]", "receive": None}[kind]
-            g: Expr = {"true": TRUE, "flag": Var(flag), "noflag": Unary("not", Var(flag)),
-                       "avail": Available("b", name)}[guard]
+            g: Expr = {
+                "true": TRUE,
+                "flag": Var(flag),
+                "noflag": Unary("not", Var(flag)),
+                "avail": Available("b", name),
+            }[guard]
             acts: tuple[Any, ...] = {
                 "none": (),
                 "set": (Assign(flag, Const(True)),),
@@ -83,8 +87,17 @@ def symmetric_networks(draw: st.DrawFn) -> tuple[Network, list[str], list[str]]:
             if action == "receive" and not local:
                 g = Available("b", name)
             edges.append(Edge(src, dst, g, acts, label))
-        autos.append(Automaton(name, variables, tuple(Mode(m) for m in modes), tuple(edges), modes[0],
-                               "Robot", (Fraction(i),)))
+        autos.append(
+            Automaton(
+                name,
+                variables,
+                tuple(Mode(m) for m in modes),
+                tuple(edges),
+                modes[0],
+                "Robot",
+                (Fraction(i),),
+            )
+        )
     channels: tuple[Channel, ...] = ()
     if coordinator:
         c_edges = []
@@ -123,7 +136,9 @@ def test_random_symmetric_teams_agree(drawn: tuple[Network, list[str], list[str]
 
 @given(symmetric_networks(), st.data())
 @settings(max_examples=40, deadline=None)
-def test_random_symmetric_verdicts_agree(drawn: tuple[Network, list[str], list[str]], data: st.DataObject) -> None:
+def test_random_symmetric_verdicts_agree(
+    drawn: tuple[Network, list[str], list[str]], data: st.DataObject
+) -> None:
     """Check verdicts of symmetric predicates agree; witnesses end in a state satisfying them."""
     net, members, modes = drawn
     pred = _symmetric_predicate(data, members, modes)
@@ -168,8 +183,15 @@ def test_leader_reduces_the_symmetric_subset() -> None:
     """A robot that differs (here: an extra edge) is left out; the others are still reduced."""
     net = m3(5)
     first = net.automata[0]
-    leader = Automaton(first.name, first.variables, first.modes, (*first.edges, Edge("Wait", "Dock")),
-                       first.initial, first.template, first.arguments)
+    leader = Automaton(
+        first.name,
+        first.variables,
+        first.modes,
+        (*first.edges, Edge("Wait", "Dock")),
+        first.initial,
+        first.template,
+        first.arguments,
+    )
     net = Network((leader, *net.automata[1:]))
     _, red = _agree(net, mode_only=True)
     assert red.symmetry.groups == (tuple(f"robot[{i}]" for i in range(2, 6)),)
@@ -178,7 +200,11 @@ def test_leader_reduces_the_symmetric_subset() -> None:
 
 def test_property_that_names_a_robot_disables_reduction() -> None:
     """A property about robot 1 alone is not symmetric: no reduction, same verdict."""
-    prop = Property("p", PropertyKind.REACHABLE, BoolOp("and", (InMode("robot[1]", "Lost"), InMode("robot[2]", "Transport"))))
+    prop = Property(
+        "p",
+        PropertyKind.REACHABLE,
+        BoolOp("and", (InMode("robot[1]", "Lost"), InMode("robot[2]", "Transport"))),
+    )
     r = explicit.check_property(m3(4), prop, mode_only=True)
     assert dict(r.details)["symmetry"] == "none"
     assert "property" in dict(r.details)["symmetry_reason"]
@@ -202,9 +228,15 @@ def test_counter_trace_names_robots() -> None:
 
 def test_swapped_labels_are_a_symmetry() -> None:
     """Two robots whose labels swap roles (M2's lost1/lost2) are interchangeable on the mode graph."""
+
     def robot(name: str, mine: str, theirs: str) -> Automaton:
-        edges = (Edge("A", "W"), Edge("W", "T", label="go"), Edge("T", "L"), Edge("T", "A", label=theirs),
-                 Edge("L", "A", label=mine))
+        edges = (
+            Edge("A", "W"),
+            Edge("W", "T", label="go"),
+            Edge("T", "L"),
+            Edge("T", "A", label=theirs),
+            Edge("L", "A", label=mine),
+        )
         return Automaton(name, (), tuple(Mode(m) for m in "AWTL"), edges, "A", "Robot")
 
     net = Network((robot("robot1", "lost1", "lost2"), robot("robot2", "lost2", "lost1")))
@@ -241,7 +273,9 @@ def test_multinomial_walk_matches_direct() -> None:
 def test_coordinator_with_family_labels() -> None:
     """A coordinator syncing with each robot on its own label, then moving alone (a regression)."""
     robots = [
-        Automaton(f"r[{i}]", (), (Mode("m0"), Mode("m1")), (Edge("m0", "m1", label=f"f[{i}]"),), "m0", "Robot")
+        Automaton(
+            f"r[{i}]", (), (Mode("m0"), Mode("m1")), (Edge("m0", "m1", label=f"f[{i}]"),), "m0", "Robot"
+        )
         for i in (1, 2, 3)
     ]
     coord_edges = tuple(Edge("idle", "busy", label=f"f[{i}]") for i in (1, 2, 3)) + (Edge("busy", "idle"),)
