@@ -21,6 +21,7 @@ from hybrid.check import (
     EXIT_INTERNAL,
     EXIT_MODEL_ERROR,
     EXIT_OK,
+    EXIT_UNKNOWN,
     EXIT_USAGE,
     METHODS,
     CheckOptions,
@@ -105,6 +106,11 @@ def _progress_printer(quiet: bool) -> Callable[[Any], None] | None:
     return show
 
 
+#: Product sizes up to which ``compile`` uses the reference composition, and ``--full`` may build.
+COMPOSE_LIMIT = 50_000
+FULL_LIMIT = 1_000_000
+
+
 PARAM = click.option("--param", "params", multiple=True, metavar="NAME=VALUE", help="Override a constant.")
 MODEL = click.argument("file", type=click.Path(dir_okay=False))
 
@@ -122,24 +128,73 @@ def cli() -> None:
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
 @click.option("--dot", "dot_out", type=click.Path(dir_okay=False), help="Write Graphviz DOT of each automaton and the product.")
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the report to a file instead of stdout.")
-def compile_command(file: str, params: tuple[str, ...], full: bool, fmt: str, dot_out: str | None, out: str | None) -> None:
+@click.option("--engine", type=click.Choice(["auto", "compose", "explicit"]), default="auto", show_default=True,
+              help=f"compose: the reference, with every reachable mode listed; explicit: the fast engine. "
+                   f"auto: compose up to {COMPOSE_LIMIT:,} product modes.")
+@click.option("--symmetry", type=click.Choice(["auto", "on", "off"]), default="auto", show_default=True,
+              help="Reduce interchangeable instances (explicit engine).")
+@click.option("--max-states", type=click.IntRange(min=1), help="Stop the explicit engine after this many modes.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress line on stderr.")
+def compile_command(file: str, params: tuple[str, ...], full: bool, fmt: str, dot_out: str | None, out: str | None,
+                    engine: str, symmetry: str, max_states: int | None, quiet: bool) -> None:
     """Compose the instances and report the product, its reachable modes and its sinks."""
-    from hybrid.compose import explore_modes, full_product
-    from hybrid.deadlock import analyse_mode_graph
+    from hybrid.compose import explore_modes, full_product, product_size
 
     network = _load(file, params)
-    graph = full_product(network) if full else explore_modes(network)
-    report = analyse_mode_graph(graph)
-    if dot_out is not None:
-        from hybrid.dot import network_dot
+    size = product_size(network)
+    if engine == "auto":
+        engine = "compose" if full or size <= COMPOSE_LIMIT else "explicit"
+    if engine == "explicit" and (full or dot_out is not None):
+        _fail("--full and --dot need --engine compose (they list every mode)", EXIT_USAGE)
+    if full and size > FULL_LIMIT:
+        _fail(f"--full would build {size:,} product modes; the limit is {FULL_LIMIT:,}", EXIT_USAGE)
+    if engine == "explicit":
+        report = _explicit_report(network, symmetry, max_states, _progress_printer(quiet))
+    else:
+        from hybrid.deadlock import analyse_mode_graph
 
-        Path(dot_out).write_text(network_dot(network, graph, report), encoding="utf-8")
+        graph = full_product(network) if full else explore_modes(network)
+        report = analyse_mode_graph(graph)
+        if dot_out is not None:
+            from hybrid.dot import network_dot
+
+            Path(dot_out).write_text(network_dot(network, graph, report), encoding="utf-8")
     if fmt == "json":
         data = report.to_json()
         data["source"] = file
         _emit(json.dumps(data, indent=2), out)
         return
     _emit(_render_compile(file, report), out)
+
+
+def _explicit_report(network: Network, symmetry: str, max_states: int | None,
+                     progress: Callable[[Any], None] | None) -> Any:
+    """Explore the mode graph with the explicit engine and report it as ``compile`` does."""
+    from hybrid import explicit
+    from hybrid.compose import product_size
+    from hybrid.deadlock import ModeGraphReport, Sink
+
+    found = explicit.explore(network, mode_only=True, symmetry=symmetry, max_states=max_states, progress=progress)
+    if progress is not None:
+        click.echo("\r\033[K", err=True, nl=False)
+    if not found.complete:
+        _fail(f"the explicit engine stopped early ({found.reason}) after {found.states:,} modes; "
+              "raise --max-states", EXIT_UNKNOWN)
+    sinks = tuple(Sink((t.steps[-1].mode,), t) for t in found.sinks)
+    components = tuple(Sink((c.trace.steps[-1].mode,), c.trace) for c in (found.terminal_sccs or ()))
+    return ModeGraphReport(
+        instances=tuple((a.name, a.template, len(a.modes), len(a.edges)) for a in network.automata),
+        modes_total=product_size(network),
+        modes_reachable=found.concrete_states,
+        edges_reachable=found.concrete_edges,
+        sinks=sinks,
+        terminal_sccs=components,
+        reachable_modes=(),
+        engine=f"explicit ({found.symmetry.reduction} symmetry reduction)"
+        if found.symmetry.reduction != "none" else "explicit",
+        sink_count=found.concrete_sinks,
+        note=found.scc_note,
+    )
 
 
 def _render_compile(file: str, report: Any) -> str:
@@ -152,10 +207,16 @@ def _render_compile(file: str, report: Any) -> str:
         f"product: {report.modes_total} modes, {report.modes_reachable} reachable, "
         f"{report.edges_reachable} edges (mode graph: guards ignored)"
     )
-    if len(report.reachable_modes) <= 64:
+    if report.reachable_modes and len(report.reachable_modes) <= 64:
         lines.append("reachable: " + ", ".join(" ".join(m for _, m in named) for named in report.reachable_modes))
+    if report.engine != "compose":
+        lines.append(f"engine: {report.engine}")
+    if report.note:
+        lines.append(report.note)
     if not report.sinks and not report.terminal_sccs:
         lines.append("sinks: none")
+    elif report.sink_count > len(report.sinks):
+        lines.append(f"sinks: {report.sink_count:,}, the first {len(report.sinks)} shown")
     for sink in report.sinks:
         lines.append(f"\nsink {' '.join(m for _, m in sink.modes[0])} ({', '.join(f'{i}={m}' for i, m in sink.modes[0])}):")
         lines.append(render_trace(sink.path))

@@ -48,6 +48,13 @@ class ModeGraphReport:
     reachable_modes: tuple[tuple[tuple[str, str], ...], ...]
     full: bool = False
     engine: str = "compose"
+    #: All sinks, when only the first few carry a path (the explicit engine).
+    sink_count: int = -1
+    note: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.sink_count < 0:
+            object.__setattr__(self, "sink_count", len(self.sinks))
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -59,12 +66,14 @@ class ModeGraphReport:
                 "modes_total": self.modes_total,
                 "modes_reachable": self.modes_reachable,
                 "edges_reachable": self.edges_reachable,
-                "reachable": [dict(m) for m in self.reachable_modes],
+                "reachable": [dict(m) for m in self.reachable_modes] if self.reachable_modes else None,
+                "sink_count": self.sink_count,
                 "sinks": [s.to_json() for s in self.sinks],
                 "terminal_sccs": [s.to_json() for s in self.terminal_sccs],
                 "full": self.full,
                 "engine": self.engine,
                 "guards": "ignored",
+                "note": self.note,
             },
         }
 

@@ -118,3 +118,37 @@ def test_a_model_error_is_reported_in_ci_formats(capsys: pytest.CaptureFixture[s
         assert failure is not None and failure.get("type") == "model-error" and ":3:" in (failure.text or "")
     else:
         assert out.startswith("::error file=") and ",line=3," in out
+
+
+@pytest.mark.parametrize(
+    ("model", "params"),
+    [("box_transport.ha", []), ("cooperative_manipulation.ha", ["--param", "N=6"]), ("search_transport.ha", [])],
+)
+@pytest.mark.parametrize("symmetry", ["on", "off"])
+def test_compile_engines_agree(capsys: pytest.CaptureFixture[str], model: str, params: list[str], symmetry: str) -> None:
+    """The explicit engine (with or without symmetry) reports the counts and sinks of the reference composition."""
+    reports = []
+    for engine in ("compose", "explicit"):
+        code, out, _ = run(capsys, "compile", str(EXAMPLES / model), *params, "--engine", engine,
+                           "--symmetry", symmetry, "--format", "json")
+        assert code == 0
+        product = json.loads(out)["product"]
+        reports.append((product["modes_total"], product["modes_reachable"], product["edges_reachable"],
+                        product["sink_count"], sorted(json.dumps(s["mode"], sort_keys=True) for s in product["sinks"])))
+    assert reports[0] == reports[1]
+
+
+def test_compile_switches_to_the_explicit_engine_for_large_teams(capsys: pytest.CaptureFixture[str]) -> None:
+    """M3 with N = 16: 4^16 product modes, 2^17 reachable, N 2^N + 2 edges, found by the explicit engine."""
+    code, out, _ = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", "N=16", "--format", "json")
+    assert code == 0
+    product = json.loads(out)["product"]
+    assert product["engine"].startswith("explicit")
+    assert (product["modes_total"], product["modes_reachable"], product["edges_reachable"]) == (4**16, 2**17, 16 * 2**16 + 2)
+    assert product["sinks"] == [] and product["reachable"] is None
+
+
+def test_full_refuses_huge_products(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--full`` on 4^12 product modes is refused as bad usage instead of exhausting memory."""
+    code, out, err = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", "N=12", "--full")
+    assert code == 2 and "limit" in err
