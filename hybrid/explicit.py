@@ -1476,6 +1476,31 @@ class ProgressInfo:
         )
 
 
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def default_max_states(words: int, weighted: bool = False) -> int:
+    """Return the default state limit: ``DEFAULT_MAX_STATES``, lowered to fit the free memory.
+
+    A state costs its packed words twice (discovery order and visited set), plus a hash
+    with several words and a weight under symmetry; half the free memory is left for
+    the successors of a chunk and the rest of the process.
+    """
+    per_state = 16 * words + (8 if words > 1 else 0) + (8 if weighted else 0)
+    free = _available_memory()
+    if free is None:
+        return DEFAULT_MAX_STATES
+    return max(1000, min(DEFAULT_MAX_STATES, free // (2 * per_state)))
+
+
 def _rss_now() -> int:
     try:
         with open("/proc/self/statm", encoding="ascii") as fh:
@@ -1544,7 +1569,7 @@ class Search:
             raise AnalysisError(f"unknown search order '{order}'; use bfs or dfs")
         self.system = system
         self.order = order
-        self.max_states = DEFAULT_MAX_STATES if max_states is None else max_states
+        self.max_states = default_max_states(system.words, weights) if max_states is None else max_states
         self.timeout = timeout
         self.progress = progress
         self.keep_graph = keep_graph
@@ -2507,8 +2532,12 @@ def _describe(prop: Property) -> str:
 
 def _limit_reason(search: Search, max_states: int | None, timeout: float | None) -> str:
     if search.reason == "max-states":
-        limit = DEFAULT_MAX_STATES if max_states is None else max_states
-        return f"state limit reached ({limit:,} states); raise --max-states"
+        if max_states is None:
+            return (
+                f"state limit reached ({search.max_states:,} states, the default for this machine's "
+                "free memory); raise --max-states"
+            )
+        return f"state limit reached ({max_states:,} states); raise --max-states"
     if search.reason == "timeout":
         return f"timed out after {timeout} s with {search.states:,} states explored; raise --timeout"
     return f"exploration incomplete ({search.reason})"
