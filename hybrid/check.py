@@ -3,7 +3,9 @@
 Properties with a bound (``within K`` or ``--bound``) go to bounded model checking of
 the hybrid semantics (``hybrid.bmc``); the others to explicit exploration
 (``hybrid.explicit``): exact on discrete-only networks, and on the mode graph (guards
-ignored, said in every such result) when the network has continuous variables.
+ignored, said in every such result) when the network has continuous variables. What
+the mode graph leaves open is tried with BMC, which may settle it with a confirmed run
+or a k-induction proof.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from hybrid.results import CheckResult, Status
 
 __all__ = [
     "DEFAULT_BOUND",
+    "FALLBACK_TIMEOUT",
     "EXIT_INTERNAL",
     "EXIT_MODEL_ERROR",
     "EXIT_OK",
@@ -45,8 +48,11 @@ EXIT_MODEL_ERROR = 3
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
 
-#: Bound used by ``--method bmc`` for a property declared without ``within``.
+#: Bound used by ``--method bmc`` for a property declared without ``within``, and by the
+#: BMC that ``auto`` tries when the mode graph leaves an unbounded property open.
 DEFAULT_BOUND = 10
+#: Seconds that BMC may take on such a property when no ``--timeout`` is given.
+FALLBACK_TIMEOUT = 30.0
 METHODS = ("auto", "explicit", "mode-graph", "bmc")
 
 
@@ -127,6 +133,8 @@ def check_property(network: Network, prop: Property, options: CheckOptions | Non
                 progress=progress,
                 mode_only=method == "mode-graph",
             )
+        if result.status is Status.UNKNOWN and options.method == "auto" and result.method == "mode-graph":
+            result = _settle_with_bmc(network, prop, options, result)
     except AnalysisError as error:
         log.info("property %s: %s", prop.name, error)
         result = CheckResult(prop.name, text, Status.UNKNOWN, method, reason=str(error))
@@ -139,6 +147,28 @@ def check_property(network: Network, prop: Property, options: CheckOptions | Non
         line=prop.span.line if prop.span is not None else None,
         seconds=seconds,
     )
+
+
+def _settle_with_bmc(network: Network, prop: Property, options: CheckOptions, undecided: CheckResult) -> CheckResult:
+    """Try BMC on a property the mode graph left open: a confirmed run, or a k-induction proof.
+
+    Only answers BMC can vouch for without a bound replace the mode graph's ``unknown``:
+    a validated trace (a counterexample, or a witness for ``reachable``) or a complete
+    proof. Anything else keeps ``unknown``, with both reasons.
+    """
+    from hybrid import bmc
+
+    try:
+        result = bmc.check_property(
+            network, prop, bound=DEFAULT_BOUND, timeout=options.timeout or FALLBACK_TIMEOUT,
+            rlimit=options.rlimit, semantics=options.semantics,
+        )
+    except AnalysisError as error:
+        return replace(undecided, reason=f"{undecided.reason}; bmc cannot run: {error}")
+    decided = result.status is not Status.UNKNOWN and (result.trace is not None or result.complete)
+    if decided:
+        return replace(result, reason=f"the mode graph could not decide ({undecided.reason}); {result.reason}")
+    return replace(undecided, reason=f"{undecided.reason}; bmc to depth {DEFAULT_BOUND}: {result.reason}")
 
 
 def check_network(

@@ -1,0 +1,72 @@
+"""The property runner: which analysis answers, the implicit deadlock check, exit codes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import lang
+from hybrid.check import CheckOptions, check_network, exit_code, properties_to_check
+from hybrid.errors import AnalysisError
+from hybrid.results import CheckResult, Status
+
+EXAMPLES = Path(__file__).resolve().parent.parent.parent / "examples"
+
+TIMED = """
+automaton Giver {
+  var t: clock = 0
+  initial mode Wait { invariant t <= 2 }
+  mode Gone {}
+  edge Wait -> Gone when t >= 3
+  edge Gone -> Wait do t := 0
+}
+check late: unreachable Giver.Gone
+"""
+
+
+def test_deadlock_freedom_is_added_when_not_declared() -> None:
+    """A model that declares no unbounded deadlock-free check gets one named deadlock_free."""
+    network = lang.parse(TIMED)
+    assert [p.name for p in properties_to_check(network)] == ["late", "deadlock_free"]
+    declared = lang.parse(TIMED + "check deadlock-free\n")
+    assert [p.kind.value for p in properties_to_check(declared)] == ["unreachable", "deadlock-free"]
+
+
+def test_mode_graph_leaves_it_open_and_bmc_settles_it() -> None:
+    """Gone is reachable in the mode graph, but no run reaches it (t <= 2 < 3): k-induction proves it."""
+    late, deadlock = check_network(lang.parse(TIMED))
+    assert late.status is Status.HOLDS and late.method == "bmc" and late.complete
+    assert "mode graph could not decide" in (late.reason or "")
+    # at t = 2 the invariant forbids waiting and the guard is false: a hybrid deadlock (thesis 4.2.1)
+    assert deadlock.status is Status.VIOLATED and deadlock.method == "bmc"
+    assert deadlock.trace is not None and deadlock.trace.kind == "run"
+
+
+def test_forcing_the_mode_graph_keeps_unknown() -> None:
+    """With --method mode-graph no BMC is tried, and the open property stays unknown with a reason."""
+    (late,) = check_network(lang.parse(TIMED), CheckOptions(method="mode-graph"), names=["late"])
+    assert late.status is Status.UNKNOWN and late.method == "mode-graph" and late.reason
+
+
+def test_unknown_property_name_is_an_error() -> None:
+    """Asking for a property the model does not declare names the ones it has."""
+    with pytest.raises(AnalysisError, match="late"):
+        check_network(lang.parse(TIMED), names=["early"])
+
+
+@pytest.mark.parametrize(
+    ("statuses", "code"),
+    [((), 0), (("holds",), 0), (("holds", "unknown"), 5), (("unknown", "violated"), 10), (("violated",), 10)],
+)
+def test_exit_code(statuses: tuple[str, ...], code: int) -> None:
+    """10 when a property is violated, else 5 when one is unknown, else 0."""
+    results = [CheckResult("p", "p", Status(s), "explicit") for s in statuses]
+    assert exit_code(results) == code
+
+
+def test_every_example_is_decided_as_its_model_expects() -> None:
+    """Every shipped example's properties come out as the model expects (holds when it says nothing)."""
+    for path in sorted(EXAMPLES.glob("*.ha")):
+        for result in check_network(lang.load(path), CheckOptions(timeout=60)):
+            assert result.as_expected, f"{path.name}::{result.name}: {result.status.value} ({result.reason})"
