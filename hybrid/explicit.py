@@ -96,6 +96,8 @@ SCC_EDGE_LIMIT = 2_000_000
 CHUNK_SUCCESSORS = 4_000_000
 #: Threads that expand the halves of a large chunk (numpy releases the GIL); 1 turns it off.
 WORKERS = max(1, min(2, int(os.environ.get("HYBRID_EXPLICIT_WORKERS", os.cpu_count() or 1))))
+#: Merge factor of multi-word visited runs (see ``Visited``).
+MULTIWORD_MERGE = 4
 #: Rows from which a chunk is split between the threads.
 PARALLEL_ROWS = 200_000
 #: States kept in a Python set as well, to answer tiny membership queries fast.
@@ -1386,6 +1388,9 @@ class Visited:
         self.words = words
         self.runs: list[tuple[np.ndarray, np.ndarray | None]] = []
         self.size = 0
+        # runs are merged when the older is at most this many times the newer: one-word runs merge
+        # cheaply (a SIMD sort), multi-word runs move whole rows, so fewer merges pay off
+        self.merge_factor = 2 if words == 1 else MULTIWORD_MERGE
         # while the set is small, a Python set answers tiny queries without numpy's per-call cost
         self.small: set[int] | None = set() if words == 1 else None
 
@@ -1425,16 +1430,19 @@ class Visited:
         """Add rows (as ``sorted_unique`` returns them) that are not yet visited."""
         if rows.shape[0] == 0:
             return
+        # the newest run shares the batch's array (batches are never modified); merges copy
         if self.words == 1:
-            self.runs.append((rows.reshape(-1).copy(), None))
+            self.runs.append((rows.reshape(-1), None))
             if self.small is not None:
                 self.small.update(rows.reshape(-1).tolist())
                 if len(self.small) > SMALL_VISITED:
                     self.small = None
         else:
-            self.runs.append((row_hash(rows) if hashes is None else hashes, rows.copy()))
+            self.runs.append((row_hash(rows) if hashes is None else hashes, rows))
         self.size += rows.shape[0]
-        while len(self.runs) >= 2 and self.runs[-2][0].shape[0] <= 2 * self.runs[-1][0].shape[0]:
+        while (
+            len(self.runs) >= 2 and self.runs[-2][0].shape[0] <= self.merge_factor * self.runs[-1][0].shape[0]
+        ):
             b, b_rows = self.runs.pop()
             a, a_rows = self.runs.pop()
             if a_rows is None or b_rows is None:
