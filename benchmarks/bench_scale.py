@@ -85,9 +85,15 @@ def _child(spec: dict[str, Any]) -> dict[str, Any]:
         network = _m3_python(int(spec["params"]["N"]))
         source = "python"
     load = time.perf_counter() - t0
-    t1 = time.perf_counter()
-    e = explicit.explore(network, mode_only=spec["mode_only"], symmetry=spec["symmetry"])
-    call = time.perf_counter() - t1
+    best = None
+    for _ in range(int(spec.get("repeat", 1))):
+        t1 = time.perf_counter()
+        e = explicit.explore(network, mode_only=spec["mode_only"], symmetry=spec["symmetry"])
+        call = time.perf_counter() - t1
+        if best is None or e.seconds < best[0].seconds:
+            best = (e, call)
+    assert best is not None
+    e, call = best
     import resource
 
     return {
@@ -304,7 +310,7 @@ def bench_symmetry(sizes: list[int], report: dict[str, Any]) -> str:
     return _table("M3 mode graph, symmetry on", head, rows)
 
 
-def bench_local(quick: bool, report: dict[str, Any], m3_rate: float, m3_label: str) -> str:
+def bench_local(report: dict[str, Any]) -> str:
     """Workloads with local data and queues, symmetry off, beside M3's states/s."""
     cases = [
         ("M3 with message counters", MODELS / "m3_messages.ha", {"N": 10}),
@@ -312,8 +318,15 @@ def bench_local(quick: bool, report: dict[str, Any], m3_rate: float, m3_label: s
     ]
     rows = []
     worst = 0.0
+    # rates are the best of three runs in one process, for M3 as for these workloads
+    ref = _run_child(
+        {"file": str(M3_FILE), "params": {"N": 20}, "mode_only": True, "symmetry": "off", "repeat": 3}
+    )
+    m3_rate = ref["states"] / max(ref["search_s"], 1e-9)
     for name, path, params in cases:
-        r = _run_child({"file": str(path), "params": params, "mode_only": False, "symmetry": "off"})
+        r = _run_child(
+            {"file": str(path), "params": params, "mode_only": False, "symmetry": "off", "repeat": 3}
+        )
         red = _run_child({"file": str(path), "params": params, "mode_only": False, "symmetry": "auto"})
         assert int(red["concrete_states"]) == r["states"], (r, red)
         rate = r["states"] / max(r["search_s"], 1e-9)
@@ -346,7 +359,8 @@ def bench_local(quick: bool, report: dict[str, Any], m3_rate: float, m3_label: s
     ]
     out = _table("Local state and messages (discrete-only models), symmetry off", head, rows)
     out += (
-        f"\n\nM3 reference rate: {m3_rate:,.0f} states/s ({m3_label}). "
+        f"\n\nM3 reference rate: {m3_rate:,.0f} states/s (mode graph, N=20, {ref['states']:,} states; "
+        "best of 3 runs, as the rows above). "
         f"Target within 3x: worst {worst:.2f}x -> "
         f"{_verdict(worst <= 3)}"
     )
@@ -374,10 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(bench_m3(sizes, spin, report))
     print(bench_symmetry(sym_sizes, report))
-    ref_n = 20
-    ref = report["m3"][ref_n]["ours"]
-    m3_rate = ref["states"] / max(ref["search_s"], 1e-9)
-    print(bench_local(args.quick, report, m3_rate, f"M3 mode graph, N={ref_n}, {ref['states']:,} states"))
+    print(bench_local(report))
     print(f"\nLoad average at the end: {os.getloadavg()[0]:.2f} (other processes share the machine's CPUs).")
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=str) + "\n", encoding="utf-8")

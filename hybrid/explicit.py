@@ -33,7 +33,7 @@ import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -73,6 +73,9 @@ from hybrid.model import (
     VarKind,
 )
 from hybrid.results import CheckResult, Status, Trace, TraceStep
+
+if TYPE_CHECKING:
+    from hybrid.symmetry import SymmetryInfo
 
 __all__ = [
     "DEFAULT_MAX_STATES",
@@ -2322,7 +2325,7 @@ class Exploration:
     deadlock_count: int | None
     terminal_sccs: tuple[TerminalScc, ...] | None
     scc_note: str | None
-    symmetry: Any
+    symmetry: SymmetryInfo
     concrete_states: int
     concrete_edges: int
     concrete_sinks: int

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from fractions import Fraction
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -286,3 +287,26 @@ def test_coordinator_with_family_labels() -> None:
     last = red.sinks[0].steps[-1]
     assert dict(last.mode) == {"r[1]": "m1", "r[2]": "m1", "r[3]": "m1", "coord": "idle"}
     assert [s.label for s in red.sinks[0].steps[1:]] == ["f[1]", None, "f[2]", None, "f[3]", None]
+
+
+_ROOT = Path(__file__).resolve().parents[2]
+_MODELS = sorted((_ROOT / "examples").glob("*.ha")) + sorted((_ROOT / "benchmarks" / "models").glob("*.ha"))
+_SMALL = {
+    "m3_messages": {"N": "4"},
+    "box_messages": {"P": "1", "K": "2"},
+    "cooperative_manipulation": {"N": "5"},
+}
+
+
+@pytest.mark.parametrize("path", _MODELS, ids=lambda p: p.stem)
+def test_examples_agree(path: Path) -> None:
+    """On every example (small parameters), reduced and full runs agree, on the mode graph and exactly."""
+    lang = pytest.importorskip("lang")
+    net = lang.load(str(path), params=_SMALL.get(path.stem))
+    _agree(net, mode_only=True)
+    if net.is_discrete:
+        _agree(net, mode_only=False)
+        for prop in net.properties:
+            full = explicit.check_property(net, prop, symmetry="off")
+            red = explicit.check_property(net, prop, symmetry="auto")
+            assert red.status is full.status
