@@ -1472,6 +1472,7 @@ class Unrolling:
                 if isinstance(act, Assign):
                     env[act.variable] = self._inst(act.value, env, modes, queues)
                     changed.add(act.variable)
+                    cond.extend(self._in_range(act.variable, env[act.variable]))
                 elif isinstance(act, Send):
                     value = self._inst(act.value, env, modes, queues)
                     channel = info.network.channel(act.channel)
@@ -1522,16 +1523,11 @@ class Unrolling:
                     cond.append(self._avail(q, qs, now))
                     env[act.variable] = qs.values[0]
                     changed.add(act.variable)
+                    cond.extend(self._in_range(act.variable, env[act.variable]))
                     values = qs.values[1:] + (_default(q.kind),)
                     dues = (qs.dues[1:] + (ZERO,)) if q.delayed else ()
                     queues[q.key] = _QState(_sub(qs.length, _c(1)), values, dues)
             modes[ai] = _c(info.mode_index[ai][e.target])
-        for name in changed:
-            var = info.variables[name]
-            if var.kind is VarKind.INT:
-                assert var.lower is not None and var.upper is not None
-                cond.append(Compare(">=", env[name], _c(var.lower)))
-                cond.append(Compare("<=", env[name], _c(var.upper)))
         if info.semantics == "standard":
             post = _Point(env, tuple(modes), queues)
             moved = {ai for ai, _ in combo.parts}
@@ -1546,6 +1542,14 @@ class Unrolling:
         target_modes = {ai: info.mode_index[ai][info.automata[ai].edges[ei].target] for ai, ei in combo.parts}
         changed_queues = {k: v for k, v in queues.items() if v is not pt.queues[k]}
         return _Exec(conjoin(*cond), {k: env[k] for k in changed}, target_modes, changed_queues)
+
+    def _in_range(self, name: str, value: Expr) -> list[Expr]:
+        """An int assignment (or receive) stays in the variable's range, at that action."""
+        var = self.info.variables[name]
+        if var.kind is not VarKind.INT:
+            return []
+        assert var.lower is not None and var.upper is not None
+        return [Compare(">=", value, _c(var.lower)), Compare("<=", value, _c(var.upper))]
 
     def conditions(self, p: int) -> list[Expr]:
         """Return, for each joint jump, the condition under which it is enabled at state ``p``."""
@@ -2171,6 +2175,7 @@ class _Replay:
                 if isinstance(act, Assign):
                     st.values[act.variable] = self._value(act.value, act.variable, st, p)
                     assigned.add(act.variable)
+                    self._check_range(act.variable, st.values[act.variable])
                 elif isinstance(act, Send):
                     channel = info.network.channel(act.channel)
                     kind = channel.message_type
@@ -2204,19 +2209,21 @@ class _Replay:
                     st.values[act.variable] = value
                     st.recv_log.append((act.channel, a.name, _py(value)))
                     assigned.add(act.variable)
+                    self._check_range(act.variable, st.values[act.variable])
             st.modes[ai] = e.target
-        for name in assigned:
-            var = info.variables[name]
-            if var.kind is VarKind.INT:
-                v = st.values[name]
-                if not (isinstance(v, _Iv) and v.is_point and v.lo.denominator == 1):
-                    raise _Reject(f"'{name}' gets a non-integer value", not isinstance(v, _Iv) or v.is_point)
-                assert var.lower is not None and var.upper is not None
-                if not var.lower <= v.lo <= var.upper:
-                    raise _Reject(f"'{name}' leaves its range")
         if info.semantics == "standard":
             self._require_invariants(st, p)
         return st
+
+    def _check_range(self, name: str, v: Any) -> None:
+        var = self.info.variables[name]
+        if var.kind is not VarKind.INT:
+            return
+        if not (isinstance(v, _Iv) and v.is_point and v.lo.denominator == 1):
+            raise _Reject(f"'{name}' gets a non-integer value", not isinstance(v, _Iv) or v.is_point)
+        assert var.lower is not None and var.upper is not None
+        if not var.lower <= v.lo <= var.upper:
+            raise _Reject(f"'{name}' leaves its range")
 
     def _typed(self, expr: Expr, kind: VarKind, st: _RState, p: int) -> Any:
         if kind is VarKind.BOOL:

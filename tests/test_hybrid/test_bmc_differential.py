@@ -187,6 +187,7 @@ def successors(network: Network, state: Any, semantics: str) -> Iterator[tuple[A
             for act in e.actions:
                 if isinstance(act, Assign):
                     env[act.variable] = evaluate(act.value, env, names, available)
+                    ok = ok and in_range(network, act.variable, env[act.variable])
                 elif isinstance(act, Send):
                     value = evaluate(act.value, env, names, available)
                     broadcast = network.channel(act.channel).broadcast
@@ -202,10 +203,8 @@ def successors(network: Network, state: Any, semantics: str) -> Iterator[tuple[A
                         ok = False
                         break
                     env[act.variable] = queues[k].pop(0)
+                    ok = ok and in_range(network, act.variable, env[act.variable])
             new_modes[i] = e.target
-        for v in network.variables:
-            if v.kind is VarKind.INT and not (v.lower <= env[v.name] <= v.upper):  # type: ignore[operator]
-                ok = False
         if not ok:
             continue
         post_names = {a.name: new_modes[i] for i, a in enumerate(network.automata)}
@@ -219,6 +218,12 @@ def successors(network: Network, state: Any, semantics: str) -> Iterator[tuple[A
             tuple((k, tuple(queues[k])) for _, _, k in keys),
         )
         yield new, any(e.urgent for _, e in jump)
+
+
+def in_range(network: Network, name: str, value: Any) -> bool:
+    """An int assignment must stay in the variable's range at that action."""
+    v = network.variable(name)
+    return v.kind is not VarKind.INT or v.lower <= value <= v.upper  # type: ignore[operator]
 
 
 def initial_state(network: Network) -> Any:
