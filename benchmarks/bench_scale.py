@@ -351,7 +351,7 @@ def bench_local(report: dict[str, Any]) -> str:
         "size",
         "states",
         "edges",
-        "search s",
+        "search s (best of 3)",
         "states/s",
         "M3 rate / this",
         "peak MB",
