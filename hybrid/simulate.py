@@ -1772,9 +1772,10 @@ def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolera
     dwell = max(dwell, 0.0)
     prod = engine.product(tuple(st.modes))
     here = engine.mode_names(st)
-    # the component edges the trace names, and the candidate edges of the model for each
-    if not trace_step.edges:
-        return "the step names no edge"
+    # the component edges the trace names, and the candidate edges of the model for each;
+    # a step that names none is a time step only (a trace may end inside a dwell)
+    if not trace_step.edges and trace_step.label is not None:
+        return f"the step names label {trace_step.label} but no edge"
     label = trace_step.label
     parts: list[list[_EdgeCode]] = []
     named = sorted(trace_step.edges, key=lambda e: engine.inst_index.get(e[0], -1))
@@ -1809,7 +1810,7 @@ def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolera
             problems.append(f"label {jump_label} also needs {', '.join(missing)} to jump")
             continue
         combos.append(_Jump(tuple(combo), jump_label))
-    if not combos:
+    if trace_step.edges and not combos:
         return problems[0]
     assigned = frozenset().union(*(ec.assigned for j in combos for ec in j.parts))
     expected = {k: v for k, v in trace_step.valuation}
@@ -1877,8 +1878,12 @@ def _replay_step(engine: _Engine, run: _Run, st: _State, trace_step: Any, tolera
         sub.rect.update(attempt)
         sub.crossed = {}
         why = _dwell(engine, run, prod, sub, dwell, time_tol)
-        if why is None:
+        if why is None and combos:
             why = _jump_from(engine, run, combos, sub, trace_step, expected, tolerance)
+        elif why is None:
+            why = _dwell_mismatch(engine, sub, trace_step, expected, tolerance)
+            if why is None:
+                run.sample(sub.t, sub.y, sub, None)
         if why is None:
             _adopt(engine, st, sub, expected)
             return None
@@ -1968,6 +1973,22 @@ def _jump_from(
         _copy_into(sub, trial)
         return None
     return first_reason
+
+
+def _dwell_mismatch(
+    engine: _Engine, st: _State, trace_step: Any, expected: Mapping[str, Any], tolerance: float
+) -> str | None:
+    """Compare the state after a time step (no jump) with the trace's step."""
+    modes = dict(engine.mode_names(st))
+    for inst, mode in trace_step.mode:
+        if modes.get(inst) != mode:
+            return f"{inst} is in {modes.get(inst)} after the time step, the trace says {mode}"
+    ours = dict(engine.valuation(st))
+    for name, value in expected.items():
+        mine = st.t if name == TIME else ours.get(name)
+        if mine is not None and not _same_value(mine, value, tolerance):
+            return f"{name} is {_fmt(mine)} after the time step, the trace says {_value_text(value)}"
+    return None
 
 
 def _landing_mismatch(

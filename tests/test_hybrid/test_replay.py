@@ -191,3 +191,22 @@ def test_replay_cli_reads_trace_file(tmp_path, capsys):
         out, _ = capsys.readouterr()
         assert stop.value.code == expected, out
         assert ("feasible" in out) and (("infeasible" in out) == (expected == 10))
+
+
+def test_a_trace_ending_in_a_dwell_replays() -> None:
+    """BMC traces may end inside a dwell (a step with no edge); replay integrates it and checks the values."""
+    from hybrid import bmc
+    from hybrid.results import Status
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "leader_exchange.ha"
+    network = lang.load(path)
+    result = bmc.check_property(network, network.get_property("prompt"))
+    assert result.status is Status.VIOLATED and result.trace is not None
+    last = result.trace.steps[-1]
+    assert last.edges == () and last.dwell
+    assert replay(network, result.trace).feasible
+    wrong = dataclasses.replace(last, valuation=tuple((k, v + 1 if k == "robot2.t" else v) for k, v in last.valuation))
+    broken = Trace((*result.trace.steps[:-1], wrong))
+    outcome = replay(network, broken)
+    assert not outcome.feasible and "robot2.t" in (outcome.reason or "")
+    assert isinstance(last.dwell, Fraction)
