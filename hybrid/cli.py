@@ -197,6 +197,14 @@ def _explicit_report(network: Network, symmetry: str, max_states: int | None,
     )
 
 
+def _count(n: int) -> str:
+    """Write a count in full up to 15 digits, then as a power of ten (4^1000 has 603 digits)."""
+    digits = str(n)
+    if len(digits) <= 15:
+        return digits
+    return f"{digits[0]}.{digits[1:4]}e{len(digits) - 1}"
+
+
 def _render_compile(file: str, report: Any) -> str:
     from hybrid.report import render_table, render_trace
 
@@ -204,8 +212,8 @@ def _render_compile(file: str, report: Any) -> str:
     rows = [[n, t or "", f"{m} modes", f"{e} edges"] for n, t, m, e in report.instances]
     lines.append(render_table(["instance", "template", "modes", "edges"], rows))
     lines.append(
-        f"product: {report.modes_total} modes, {report.modes_reachable} reachable, "
-        f"{report.edges_reachable} edges (mode graph: guards ignored)"
+        f"product: {_count(report.modes_total)} modes, {_count(report.modes_reachable)} reachable, "
+        f"{_count(report.edges_reachable)} edges (mode graph: guards ignored)"
     )
     if report.reachable_modes and len(report.reachable_modes) <= 64:
         lines.append("reachable: " + ", ".join(" ".join(m for _, m in named) for named in report.reachable_modes))
