@@ -100,13 +100,21 @@ def _uses_bmc(prop: Property, options: CheckOptions) -> bool:
     return prop.within is not None or options.bound is not None
 
 
-def check_property(network: Network, prop: Property, options: CheckOptions | None = None,
-                   progress: Callable[[Any], None] | None = None) -> CheckResult:
+def check_property(
+    network: Network,
+    prop: Property,
+    options: CheckOptions | None = None,
+    progress: Callable[[Any], None] | None = None,
+) -> CheckResult:
     """Check one property with the analysis ``options`` selects; limits give ``unknown``."""
     options = options or CheckOptions()
     start = time.perf_counter()
     text = describe_property(prop)
-    method = "bmc" if _uses_bmc(prop, options) else ("mode-graph" if options.method == "mode-graph" else "explicit")
+    method = (
+        "bmc"
+        if _uses_bmc(prop, options)
+        else ("mode-graph" if options.method == "mode-graph" else "explicit")
+    )
     try:
         if method == "bmc":
             from hybrid import bmc
@@ -149,7 +157,9 @@ def check_property(network: Network, prop: Property, options: CheckOptions | Non
     )
 
 
-def _settle_with_bmc(network: Network, prop: Property, options: CheckOptions, undecided: CheckResult) -> CheckResult:
+def _settle_with_bmc(
+    network: Network, prop: Property, options: CheckOptions, undecided: CheckResult
+) -> CheckResult:
     """Try BMC on a property the mode graph left open: a confirmed run, or a k-induction proof.
 
     Only answers BMC can vouch for without a bound replace the mode graph's ``unknown``:
@@ -160,14 +170,20 @@ def _settle_with_bmc(network: Network, prop: Property, options: CheckOptions, un
 
     try:
         result = bmc.check_property(
-            network, prop, bound=DEFAULT_BOUND, timeout=options.timeout or FALLBACK_TIMEOUT,
-            rlimit=options.rlimit, semantics=options.semantics,
+            network,
+            prop,
+            bound=DEFAULT_BOUND,
+            timeout=options.timeout or FALLBACK_TIMEOUT,
+            rlimit=options.rlimit,
+            semantics=options.semantics,
         )
     except AnalysisError as error:
         return replace(undecided, reason=f"{undecided.reason}; bmc cannot run: {error}")
     decided = result.status is not Status.UNKNOWN and (result.trace is not None or result.complete)
     if decided:
-        return replace(result, reason=f"the mode graph could not decide ({undecided.reason}); {result.reason}")
+        return replace(
+            result, reason=f"the mode graph could not decide ({undecided.reason}); {result.reason}"
+        )
     return replace(undecided, reason=f"{undecided.reason}; bmc to depth {DEFAULT_BOUND}: {result.reason}")
 
 

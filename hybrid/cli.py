@@ -126,17 +126,44 @@ def cli() -> None:
 @PARAM
 @click.option("--full", is_flag=True, help="Build every product mode, not only the reachable ones.")
 @click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text", show_default=True)
-@click.option("--dot", "dot_out", type=click.Path(dir_okay=False), help="Write Graphviz DOT of each automaton and the product.")
+@click.option(
+    "--dot",
+    "dot_out",
+    type=click.Path(dir_okay=False),
+    help="Write Graphviz DOT of each automaton and the product.",
+)
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the report to a file instead of stdout.")
-@click.option("--engine", type=click.Choice(["auto", "compose", "explicit"]), default="auto", show_default=True,
-              help=f"compose: the reference, with every reachable mode listed; explicit: the fast engine. "
-                   f"auto: compose up to {COMPOSE_LIMIT:,} product modes.")
-@click.option("--symmetry", type=click.Choice(["auto", "on", "off"]), default="auto", show_default=True,
-              help="Reduce interchangeable instances (explicit engine).")
-@click.option("--max-states", type=click.IntRange(min=1), help="Stop the explicit engine after this many modes.")
+@click.option(
+    "--engine",
+    type=click.Choice(["auto", "compose", "explicit"]),
+    default="auto",
+    show_default=True,
+    help=f"compose: the reference, with every reachable mode listed; explicit: the fast engine. "
+    f"auto: compose up to {COMPOSE_LIMIT:,} product modes.",
+)
+@click.option(
+    "--symmetry",
+    type=click.Choice(["auto", "on", "off"]),
+    default="auto",
+    show_default=True,
+    help="Reduce interchangeable instances (explicit engine).",
+)
+@click.option(
+    "--max-states", type=click.IntRange(min=1), help="Stop the explicit engine after this many modes."
+)
 @click.option("--quiet", "-q", is_flag=True, help="No progress line on stderr.")
-def compile_command(file: str, params: tuple[str, ...], full: bool, fmt: str, dot_out: str | None, out: str | None,
-                    engine: str, symmetry: str, max_states: int | None, quiet: bool) -> None:
+def compile_command(
+    file: str,
+    params: tuple[str, ...],
+    full: bool,
+    fmt: str,
+    dot_out: str | None,
+    out: str | None,
+    engine: str,
+    symmetry: str,
+    max_states: int | None,
+    quiet: bool,
+) -> None:
     """Compose the instances and report the product, its reachable modes and its sinks."""
     from hybrid.compose import explore_modes, full_product, product_size
 
@@ -167,19 +194,25 @@ def compile_command(file: str, params: tuple[str, ...], full: bool, fmt: str, do
     _emit(_render_compile(file, report), out)
 
 
-def _explicit_report(network: Network, symmetry: str, max_states: int | None,
-                     progress: Callable[[Any], None] | None) -> Any:
+def _explicit_report(
+    network: Network, symmetry: str, max_states: int | None, progress: Callable[[Any], None] | None
+) -> Any:
     """Explore the mode graph with the explicit engine and report it as ``compile`` does."""
     from hybrid import explicit
     from hybrid.compose import product_size
     from hybrid.deadlock import ModeGraphReport, Sink
 
-    found = explicit.explore(network, mode_only=True, symmetry=symmetry, max_states=max_states, progress=progress)
+    found = explicit.explore(
+        network, mode_only=True, symmetry=symmetry, max_states=max_states, progress=progress
+    )
     if progress is not None:
         click.echo("\r\033[K", err=True, nl=False)
     if not found.complete:
-        _fail(f"the explicit engine stopped early ({found.reason}) after {found.states:,} modes; "
-              "raise --max-states", EXIT_UNKNOWN)
+        _fail(
+            f"the explicit engine stopped early ({found.reason}) after {found.states:,} modes; "
+            "raise --max-states",
+            EXIT_UNKNOWN,
+        )
     sinks = tuple(Sink((t.steps[-1].mode,), t) for t in found.sinks)
     components = tuple(Sink((c.trace.steps[-1].mode,), c.trace) for c in (found.terminal_sccs or ()))
     return ModeGraphReport(
@@ -191,7 +224,8 @@ def _explicit_report(network: Network, symmetry: str, max_states: int | None,
         terminal_sccs=components,
         reachable_modes=(),
         engine=f"explicit ({found.symmetry.reduction} symmetry reduction)"
-        if found.symmetry.reduction != "none" else "explicit",
+        if found.symmetry.reduction != "none"
+        else "explicit",
         sink_count=found.concrete_sinks,
         note=found.scc_note,
     )
@@ -216,7 +250,9 @@ def _render_compile(file: str, report: Any) -> str:
         f"{_count(report.edges_reachable)} edges (mode graph: guards ignored)"
     )
     if report.reachable_modes and len(report.reachable_modes) <= 64:
-        lines.append("reachable: " + ", ".join(" ".join(m for _, m in named) for named in report.reachable_modes))
+        lines.append(
+            "reachable: " + ", ".join(" ".join(m for _, m in named) for named in report.reachable_modes)
+        )
     if report.engine != "compose":
         lines.append(f"engine: {report.engine}")
     if report.note:
@@ -226,7 +262,9 @@ def _render_compile(file: str, report: Any) -> str:
     elif report.sink_count > len(report.sinks):
         lines.append(f"sinks: {report.sink_count:,}, the first {len(report.sinks)} shown")
     for sink in report.sinks:
-        lines.append(f"\nsink {' '.join(m for _, m in sink.modes[0])} ({', '.join(f'{i}={m}' for i, m in sink.modes[0])}):")
+        lines.append(
+            f"\nsink {' '.join(m for _, m in sink.modes[0])} ({', '.join(f'{i}={m}' for i, m in sink.modes[0])}):"
+        )
         lines.append(render_trace(sink.path))
     for component in report.terminal_sccs:
         names = "; ".join(" ".join(m for _, m in named) for named in component.modes)
@@ -238,32 +276,80 @@ def _render_compile(file: str, report: Any) -> str:
 @cli.command("check")
 @MODEL
 @PARAM
-@click.option("--format", "fmt", type=click.Choice(["text", "json", "junit", "github"]), default="text", show_default=True)
-@click.option("--method", type=click.Choice(METHODS), default="auto", show_default=True,
-              help="auto: bmc for bounded properties, explicit otherwise.")
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["text", "json", "junit", "github"]),
+    default="text",
+    show_default=True,
+)
+@click.option(
+    "--method",
+    type=click.Choice(METHODS),
+    default="auto",
+    show_default=True,
+    help="auto: bmc for bounded properties, explicit otherwise.",
+)
 @click.option("--bound", type=click.IntRange(min=0), help="Jumps to explore (overrides `within K`).")
 @click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds per property.")
 @click.option("--rlimit", type=click.IntRange(min=1), help="Z3 resource limit per query (deterministic).")
-@click.option("--delivery", type=click.Choice([d.value for d in Delivery]), help="Override every channel's delivery.")
-@click.option("--semantics", type=click.Choice(["thesis", "standard"]), default="thesis", show_default=True,
-              help="standard: a jump also needs the target invariant.")
-@click.option("--max-states", type=click.IntRange(min=1), help="Stop explicit exploration after this many states.")
+@click.option(
+    "--delivery", type=click.Choice([d.value for d in Delivery]), help="Override every channel's delivery."
+)
+@click.option(
+    "--semantics",
+    type=click.Choice(["thesis", "standard"]),
+    default="thesis",
+    show_default=True,
+    help="standard: a jump also needs the target invariant.",
+)
+@click.option(
+    "--max-states", type=click.IntRange(min=1), help="Stop explicit exploration after this many states."
+)
 @click.option("--symmetry", type=click.Choice(["auto", "on", "off"]), default="auto", show_default=True)
 @click.option("--order", type=click.Choice(["bfs", "dfs"]), default="bfs", show_default=True)
-@click.option("--property", "names", multiple=True, metavar="NAME", help="Check only this property (repeatable).")
-@click.option("--trace-out", type=click.Path(dir_okay=False), help="Write the traces found as JSON (for simulate --replay).")
+@click.option(
+    "--property", "names", multiple=True, metavar="NAME", help="Check only this property (repeatable)."
+)
+@click.option(
+    "--trace-out",
+    type=click.Path(dir_okay=False),
+    help="Write the traces found as JSON (for simulate --replay).",
+)
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the report to a file instead of stdout.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress line on stderr.")
-def check_command(file: str, params: tuple[str, ...], fmt: str, method: str, bound: int | None,
-                  timeout: float | None, rlimit: int | None, delivery: str | None, semantics: str,
-                  max_states: int | None, symmetry: str, order: str, names: tuple[str, ...],
-                  trace_out: str | None, out: str | None, quiet: bool) -> None:
+def check_command(
+    file: str,
+    params: tuple[str, ...],
+    fmt: str,
+    method: str,
+    bound: int | None,
+    timeout: float | None,
+    rlimit: int | None,
+    delivery: str | None,
+    semantics: str,
+    max_states: int | None,
+    symmetry: str,
+    order: str,
+    names: tuple[str, ...],
+    trace_out: str | None,
+    out: str | None,
+    quiet: bool,
+) -> None:
     """Check every property declared in FILE, plus deadlock freedom of the mode graph."""
     network = _load(file, params, fmt)
     if delivery is not None:
         network = network.with_delivery(Delivery(delivery))
-    options = CheckOptions(method=method, bound=bound, timeout=timeout, rlimit=rlimit, semantics=semantics,
-                           max_states=max_states, symmetry=symmetry, order=order)
+    options = CheckOptions(
+        method=method,
+        bound=bound,
+        timeout=timeout,
+        rlimit=rlimit,
+        semantics=semantics,
+        max_states=max_states,
+        symmetry=symmetry,
+        order=order,
+    )
     start = time.perf_counter()
     try:
         results = check_network(network, options, names or None, progress=_progress_printer(quiet))
@@ -274,18 +360,33 @@ def check_command(file: str, params: tuple[str, ...], fmt: str, method: str, bou
         click.echo("\r\033[K", err=True, nl=False)
     seconds = time.perf_counter() - start
     if trace_out is not None:
-        traces = [{"name": r.name, "status": r.status.value, "trace": r.trace.to_json()}
-                  for r in results if r.trace is not None]
-        doc = {"format_version": FORMAT_VERSION, "source": file, "parameters": _parameters(network), "traces": traces}
+        traces = [
+            {"name": r.name, "status": r.status.value, "trace": r.trace.to_json()}
+            for r in results
+            if r.trace is not None
+        ]
+        doc = {
+            "format_version": FORMAT_VERSION,
+            "source": file,
+            "parameters": _parameters(network),
+            "traces": traces,
+        }
         Path(trace_out).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     if fmt == "json":
-        doc = {"format_version": FORMAT_VERSION, "source": file, "parameters": _parameters(network),
-               "seconds": seconds, "results": [r.to_json() for r in results]}
+        doc = {
+            "format_version": FORMAT_VERSION,
+            "source": file,
+            "parameters": _parameters(network),
+            "seconds": seconds,
+            "results": [r.to_json() for r in results],
+        }
         _emit(json.dumps(doc, indent=2), out)
     elif fmt in ("junit", "github"):
         from hybrid import ci_formats
 
-        text = ci_formats.junit(results, file, seconds) if fmt == "junit" else ci_formats.github(results, file)
+        text = (
+            ci_formats.junit(results, file, seconds) if fmt == "junit" else ci_formats.github(results, file)
+        )
         _emit(text, out)
     else:
         from hybrid.report import render_results
@@ -307,39 +408,118 @@ def _parameters(network: Network) -> dict[str, Any]:
 @cli.command("simulate")
 @MODEL
 @PARAM
-@click.option("--until", type=click.FloatRange(min=0), default=10.0, show_default=True, help="Model time to simulate.")
-@click.option("--seed", type=int, help="Seed of every random choice (ranged initial values, --choice/--rect random, delays).")
-@click.option("--policy", type=click.Choice(["eager", "lazy"]), default="eager", show_default=True,
-              help="eager: jump as soon as an edge is enabled; lazy: stay while the invariant allows.")
-@click.option("--method", type=click.Choice(["RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF"]), default="RK45",
-              show_default=True, help="The scipy ODE solver.")
+@click.option(
+    "--until", type=click.FloatRange(min=0), default=10.0, show_default=True, help="Model time to simulate."
+)
+@click.option(
+    "--seed",
+    type=int,
+    help="Seed of every random choice (ranged initial values, --choice/--rect random, delays).",
+)
+@click.option(
+    "--policy",
+    type=click.Choice(["eager", "lazy"]),
+    default="eager",
+    show_default=True,
+    help="eager: jump as soon as an edge is enabled; lazy: stay while the invariant allows.",
+)
+@click.option(
+    "--method",
+    type=click.Choice(["RK45", "DOP853", "RK23", "LSODA", "Radau", "BDF"]),
+    default="RK45",
+    show_default=True,
+    help="The scipy ODE solver.",
+)
 @click.option("--rtol", type=click.FloatRange(min=0, min_open=True), default=1e-10, show_default=True)
 @click.option("--atol", type=click.FloatRange(min=0, min_open=True), default=1e-12, show_default=True)
-@click.option("--dt", type=click.FloatRange(min=0, min_open=True), help="Sample on this grid (default: every solver step).")
-@click.option("--max-step", type=click.FloatRange(min=0, min_open=True), help="Longest solver step (default: until/1000).")
+@click.option(
+    "--dt",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Sample on this grid (default: every solver step).",
+)
+@click.option(
+    "--max-step",
+    type=click.FloatRange(min=0, min_open=True),
+    help="Longest solver step (default: until/1000).",
+)
 @click.option("--max-jumps", type=click.IntRange(min=1), default=100_000, show_default=True)
-@click.option("--choice", type=click.Choice(["order", "random"]), default="order", show_default=True,
-              help="Among jumps enabled together (urgent first): declaration order, or seeded random.")
-@click.option("--rect", "rectangular", type=click.Choice(["midpoint", "random", "low", "high"]), default="midpoint",
-              show_default=True, help="Constant rate of x' in [a, b] for each dwell.")
-@click.option("--rate", "rates", multiple=True, metavar="VAR=CHOICE",
-              help="Rate of one rectangular variable: midpoint|random|low|high or a number (e.g. robot1.xb=high).")
-@click.option("--initial", type=click.Choice(["random", "midpoint", "low", "high"]), default="random",
-              show_default=True, help="How ranged initial values are chosen.")
-@click.option("--delivery", type=click.Choice(["immediate", "delayed"]), help="Override every channel's delivery.")
-@click.option("--delay", type=click.FloatRange(min=0), help="Transit time on delayed channels (default: seeded random).")
-@click.option("--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True)
+@click.option(
+    "--choice",
+    type=click.Choice(["order", "random"]),
+    default="order",
+    show_default=True,
+    help="Among jumps enabled together (urgent first): declaration order, or seeded random.",
+)
+@click.option(
+    "--rect",
+    "rectangular",
+    type=click.Choice(["midpoint", "random", "low", "high"]),
+    default="midpoint",
+    show_default=True,
+    help="Constant rate of x' in [a, b] for each dwell.",
+)
+@click.option(
+    "--rate",
+    "rates",
+    multiple=True,
+    metavar="VAR=CHOICE",
+    help="Rate of one rectangular variable: midpoint|random|low|high or a number (e.g. robot1.xb=high).",
+)
+@click.option(
+    "--initial",
+    type=click.Choice(["random", "midpoint", "low", "high"]),
+    default="random",
+    show_default=True,
+    help="How ranged initial values are chosen.",
+)
+@click.option(
+    "--delivery", type=click.Choice(["immediate", "delayed"]), help="Override every channel's delivery."
+)
+@click.option(
+    "--delay", type=click.FloatRange(min=0), help="Transit time on delayed channels (default: seeded random)."
+)
+@click.option(
+    "--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True
+)
 @click.option("--out", type=click.Path(dir_okay=False), help="Write the output to a file instead of stdout.")
-@click.option("--plot", "plot_out", type=click.Path(dir_okay=False), help="Write a figure (FILE.png, .svg or .pdf).")
-@click.option("--vars", "plot_vars", help="Comma-separated variables to plot: robot1.x, x (every instance), x' (rate).")
-@click.option("--replay", "replay_file", type=click.Path(dir_okay=False, exists=True),
-              help="Replay a trace (JSON from `hybrid check --trace-out`) instead of simulating.")
+@click.option(
+    "--plot", "plot_out", type=click.Path(dir_okay=False), help="Write a figure (FILE.png, .svg or .pdf)."
+)
+@click.option(
+    "--vars", "plot_vars", help="Comma-separated variables to plot: robot1.x, x (every instance), x' (rate)."
+)
+@click.option(
+    "--replay",
+    "replay_file",
+    type=click.Path(dir_okay=False, exists=True),
+    help="Replay a trace (JSON from `hybrid check --trace-out`) instead of simulating.",
+)
 @click.option("--trace-name", help="Which trace of the --replay file (default: the first).")
-def simulate_command(file: str, params: tuple[str, ...], until: float, seed: int | None, policy: str, method: str,
-                     rtol: float, atol: float, dt: float | None, max_step: float | None, max_jumps: int,
-                     choice: str, rectangular: str, rates: tuple[str, ...], initial: str, delivery: str | None,
-                     delay: float | None, fmt: str, out: str | None, plot_out: str | None, plot_vars: str | None,
-                     replay_file: str | None, trace_name: str | None) -> None:
+def simulate_command(
+    file: str,
+    params: tuple[str, ...],
+    until: float,
+    seed: int | None,
+    policy: str,
+    method: str,
+    rtol: float,
+    atol: float,
+    dt: float | None,
+    max_step: float | None,
+    max_jumps: int,
+    choice: str,
+    rectangular: str,
+    rates: tuple[str, ...],
+    initial: str,
+    delivery: str | None,
+    delay: float | None,
+    fmt: str,
+    out: str | None,
+    plot_out: str | None,
+    plot_vars: str | None,
+    replay_file: str | None,
+    trace_name: str | None,
+) -> None:
     """Simulate the composed system with scipy's ODE solvers and exact event location.
 
     Exit code 0 when the run reaches --until (or the replayed trace is feasible), 10 when
@@ -356,7 +536,9 @@ def simulate_command(file: str, params: tuple[str, ...], until: float, seed: int
     try:
         if replay_file is not None:
             trace = _read_trace(replay_file, trace_name)
-            result = simulate.replay(network, trace, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step)
+            result = simulate.replay(
+                network, trace, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step
+            )
             trajectory = result.trajectory
             if fmt == "json":
                 doc = result.to_json()
@@ -378,9 +560,21 @@ def simulate_command(file: str, params: tuple[str, ...], until: float, seed: int
                 except ValueError:
                     rate_map[name.strip()] = value.strip()
             trajectory = simulate.simulate(
-                network, until, policy=policy, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step,
-                seed=seed, max_jumps=max_jumps, delivery_delay=delay, choice=choice, rectangular=rectangular,
-                rates=rate_map, initial=initial,
+                network,
+                until,
+                policy=policy,
+                method=method,
+                rtol=rtol,
+                atol=atol,
+                dt=dt,
+                max_step=max_step,
+                seed=seed,
+                max_jumps=max_jumps,
+                delivery_delay=delay,
+                choice=choice,
+                rectangular=rectangular,
+                rates=rate_map,
+                initial=initial,
             )
             if fmt == "json":
                 doc = trajectory.to_json()
@@ -419,7 +613,9 @@ def _read_trace(path: str, name: str | None) -> Any:
         candidates = [c for c in candidates if c[0] == name]
     if not candidates:
         which = f" named '{name}'" if name is not None else ""
-        _fail(f"{path} holds no trace{which}; write one with `hybrid check FILE --trace-out {path}`", EXIT_USAGE)
+        _fail(
+            f"{path} holds no trace{which}; write one with `hybrid check FILE --trace-out {path}`", EXIT_USAGE
+        )
     try:
         return Trace.from_json(candidates[0][1])
     except (KeyError, TypeError, ValueError) as error:
@@ -451,6 +647,8 @@ def main(argv: Sequence[str] | None = None) -> NoReturn:
         import traceback
 
         traceback.print_exc()
-        click.echo(f"internal error: {type(error).__name__}: {error}; please report it with the model", err=True)
+        click.echo(
+            f"internal error: {type(error).__name__}: {error}; please report it with the model", err=True
+        )
         code = EXIT_INTERNAL
     sys.exit(code)

@@ -115,9 +115,9 @@ def _joint_edges(index: _Index, mode: ProductMode) -> Iterator[tuple[JointEdge, 
             continue
         for combination in itertools.product(*choices):
             target = list(mode)
-            for i, e in zip(members, combination):
+            for i, e in zip(members, combination, strict=False):
                 target[i] = e.target
-            yield JointEdge(label, tuple(zip(members, combination))), tuple(target)
+            yield JointEdge(label, tuple(zip(members, combination, strict=False))), tuple(target)
 
 
 def joint_edges(network: Network, mode: ProductMode) -> Iterator[tuple[JointEdge, ProductMode]]:
@@ -167,7 +167,5 @@ def full_product(network: Network) -> ModeGraph:
     rest = (m for m in itertools.product(*(a.mode_names for a in network.automata)) if m != start)
     modes = (start, *rest)
     ids = {m: i for i, m in enumerate(modes)}
-    edges = tuple(
-        (ids[m], ids[target], joint) for m in modes for joint, target in _joint_edges(index, m)
-    )
+    edges = tuple((ids[m], ids[target], joint) for m in modes for joint, target in _joint_edges(index, m))
     return ModeGraph(network, modes, edges, full=True)

@@ -79,7 +79,7 @@ class ModeGraphReport:
 
 
 def _named(graph: ModeGraph, mode: ProductMode) -> tuple[tuple[str, str], ...]:
-    return tuple((a.name, m) for a, m in zip(graph.network.automata, mode))
+    return tuple((a.name, m) for a, m in zip(graph.network.automata, mode, strict=False))
 
 
 def mode_path(graph: ModeGraph, keys: list[int]) -> Trace:

@@ -21,7 +21,8 @@ def automaton_dot(automaton: Automaton) -> str:
     for mode in automaton.modes:
         parts = [mode.name]
         parts += [
-            f"{f.variable}' = {pretty(f.rate)}" if f.rate_max is None
+            f"{f.variable}' = {pretty(f.rate)}"
+            if f.rate_max is None
             else f"{f.variable}' in [{pretty(f.rate)}, {pretty(f.rate_max)}]"
             for f in mode.flows
         ]
@@ -41,7 +42,9 @@ def automaton_dot(automaton: Automaton) -> str:
                 parts.append(f"receive {action.channel}({action.variable})")
         if edge.label is not None:
             parts.append(f"sync {edge.label}")
-        lines.append(f"  {_quote(edge.source)} -> {_quote(edge.target)} [label={_quote(chr(10).join(parts))}];")
+        lines.append(
+            f"  {_quote(edge.source)} -> {_quote(edge.target)} [label={_quote(chr(10).join(parts))}];"
+        )
     lines.append("}")
     return "\n".join(lines)
 

@@ -288,9 +288,7 @@ def free_vars(expr: Expr) -> frozenset[str]:
 
 def modes_mentioned(expr: Expr) -> frozenset[tuple[str, str]]:
     """Return the ``(automaton, mode)`` pairs that ``expr`` tests with ``InMode``."""
-    return frozenset(
-        (node.automaton, node.mode) for node in iter_nodes(expr) if isinstance(node, InMode)
-    )
+    return frozenset((node.automaton, node.mode) for node in iter_nodes(expr) if isinstance(node, InMode))
 
 
 def substitute(expr: Expr, mapping: Mapping[str, Expr]) -> Expr:
@@ -355,7 +353,19 @@ def negate(expr: Expr) -> Expr:
 
 
 # Precedence for printing: higher binds tighter.
-_PRECEDENCE = {"ite": 0, "or": 1, "and": 2, "not": 3, "cmp": 4, "+": 5, "-": 5, "*": 6, "/": 6, "neg": 7, "^": 8}
+_PRECEDENCE = {
+    "ite": 0,
+    "or": 1,
+    "and": 2,
+    "not": 3,
+    "cmp": 4,
+    "+": 5,
+    "-": 5,
+    "*": 6,
+    "/": 6,
+    "neg": 7,
+    "^": 8,
+}
 
 
 def format_number(value: Fraction) -> str:

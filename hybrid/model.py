@@ -17,7 +17,7 @@ from fractions import Fraction
 from typing import Union
 
 from hybrid.errors import ModelError
-from hybrid.expr import TRUE, Expr, free_vars, iter_nodes, Available, InMode
+from hybrid.expr import TRUE, Available, Expr, InMode, free_vars, iter_nodes
 from hybrid.results import Status
 from hybrid.source import Span
 
@@ -108,8 +108,7 @@ class Variable:
                 self.initial_low < self.lower or self.initial_high > self.upper  # type: ignore[operator]
             ):
                 raise ModelError(
-                    f"int variable '{self.name}' starts outside its range "
-                    f"{self.lower}..{self.upper}",
+                    f"int variable '{self.name}' starts outside its range {self.lower}..{self.upper}",
                     self.span,
                 )
 
@@ -260,7 +259,9 @@ class Automaton:
         for m in self.modes:
             for f in m.flows:
                 if f.variable not in kinds:
-                    raise ModelError(f"mode '{m.name}' has a flow for unknown variable '{f.variable}'", f.span)
+                    raise ModelError(
+                        f"mode '{m.name}' has a flow for unknown variable '{f.variable}'", f.span
+                    )
                 if not kinds[f.variable].continuous:
                     raise ModelError(
                         f"mode '{m.name}' has a flow for '{f.variable}', which is "
@@ -275,8 +276,7 @@ class Automaton:
                 target = a.variable if isinstance(a, (Assign, Receive)) else None
                 if target is not None and target not in kinds:
                     raise ModelError(
-                        f"edge {e.source} -> {e.target} assigns '{target}', not a variable of "
-                        f"'{self.name}'",
+                        f"edge {e.source} -> {e.target} assigns '{target}', not a variable of '{self.name}'",
                         a.span,
                     )
 
@@ -330,7 +330,9 @@ class Channel:
         if self.capacity < 1:
             raise ModelError(f"channel '{self.name}' needs a capacity of at least 1", self.span)
         if self.max_delay is not None and (self.delivery is not Delivery.DELAYED or self.max_delay < 0):
-            raise ModelError(f"channel '{self.name}': a maximum delay needs non-negative delayed delivery", self.span)
+            raise ModelError(
+                f"channel '{self.name}': a maximum delay needs non-negative delayed delivery", self.span
+            )
 
 
 class PropertyKind(enum.Enum):
@@ -492,7 +494,9 @@ class Network:
         """Whether no variable is continuous (then the full state is finite and explicit)."""
         if any(v.kind.continuous for v in self.variables):
             return False
-        exprs = [e.guard for _, e in self.iter_edges()] + [m.invariant for a in self.automata for m in a.modes]
+        exprs = [e.guard for _, e in self.iter_edges()] + [
+            m.invariant for a in self.automata for m in a.modes
+        ]
         exprs += [x.value for _, e in self.iter_edges() for x in e.actions if not isinstance(x, Receive)]
         return not any(TIME in free_vars(x) for x in exprs)
 

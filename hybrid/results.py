@@ -100,9 +100,7 @@ class TraceStep:
             "edges": [{"instance": i, "from": s, "to": t} for i, s, t in self.edges],
             "label": self.label,
             "sent": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.sent],
-            "received": [
-                {"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.received
-            ],
+            "received": [{"channel": c, "instance": i, "value": json_value(v)} for c, i, v in self.received],
             "channels": {c: json_value(list(q)) for c, q in self.channels},
         }
 
@@ -115,7 +113,9 @@ class TraceStep:
             dwell=from_json_value(data.get("dwell")),
             edges=tuple((e["instance"], e["from"], e["to"]) for e in data.get("edges", ())),
             label=data.get("label"),
-            sent=tuple((m["channel"], m["instance"], from_json_value(m["value"])) for m in data.get("sent", ())),
+            sent=tuple(
+                (m["channel"], m["instance"], from_json_value(m["value"])) for m in data.get("sent", ())
+            ),
             received=tuple(
                 (m["channel"], m["instance"], from_json_value(m["value"])) for m in data.get("received", ())
             ),

@@ -16,7 +16,11 @@ def automata(draw: st.DrawFn, name: str, max_modes: int = 4, max_edges: int = 6)
     modes = tuple(Mode(f"m{i}") for i in range(count))
     names = [m.name for m in modes]
     edges = tuple(
-        Edge(draw(st.sampled_from(names)), draw(st.sampled_from(names)), label=draw(st.sampled_from((None, *LABELS))))
+        Edge(
+            draw(st.sampled_from(names)),
+            draw(st.sampled_from(names)),
+            label=draw(st.sampled_from((None, *LABELS))),
+        )
         for _ in range(draw(st.integers(0, max_edges)))
     )
     return Automaton(name, (), modes, edges, draw(st.sampled_from(names)))

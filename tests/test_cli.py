@@ -28,16 +28,36 @@ def test_compile_box_transport_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert doc["format_version"] == 1
     product = doc["product"]
     assert (product["modes_total"], product["modes_reachable"]) == (16, 8)
-    assert {m["robot1"] + m["robot2"] for m in product["reachable"]} == {"AA", "AW", "WA", "WW", "TT", "TL", "LT", "LL"}
+    assert {m["robot1"] + m["robot2"] for m in product["reachable"]} == {
+        "AA",
+        "AW",
+        "WA",
+        "WW",
+        "TT",
+        "TL",
+        "LT",
+        "LL",
+    }
     assert [s["mode"] for s in product["sinks"]] == [{"robot1": "L", "robot2": "L"}]
     path = product["sinks"][0]["path"]
-    assert path[0]["mode"] == {"robot1": "A", "robot2": "A"} and path[-1]["mode"] == {"robot1": "L", "robot2": "L"}
+    assert path[0]["mode"] == {"robot1": "A", "robot2": "A"} and path[-1]["mode"] == {
+        "robot1": "L",
+        "robot2": "L",
+    }
 
 
 @pytest.mark.parametrize("k", range(2, 9))
 def test_cooperative_manipulation_counts(capsys: pytest.CaptureFixture[str], k: int) -> None:
     """M3 with N = k: 4^k product modes, 2^(k+1) reachable, no sink and no stuck component."""
-    code, out, _ = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", f"N={k}", "--format", "json")
+    code, out, _ = run(
+        capsys,
+        "compile",
+        str(EXAMPLES / "cooperative_manipulation.ha"),
+        "--param",
+        f"N={k}",
+        "--format",
+        "json",
+    )
     assert code == 0
     product = json.loads(out)["product"]
     assert (product["modes_total"], product["modes_reachable"]) == (4**k, 2 ** (k + 1))
@@ -54,7 +74,9 @@ def test_compile_text_names_the_sink_and_says_guards_are_ignored(capsys: pytest.
 def test_compile_full_builds_every_mode(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     """``--full`` keeps the reachable counts; ``--dot`` writes one digraph per automaton plus the product."""
     dot = tmp_path / "box.dot"
-    code, out, _ = run(capsys, "compile", str(EXAMPLES / "box_transport.ha"), "--full", "--format", "json", "--dot", str(dot))
+    code, out, _ = run(
+        capsys, "compile", str(EXAMPLES / "box_transport.ha"), "--full", "--format", "json", "--dot", str(dot)
+    )
     assert code == 0
     assert json.loads(out)["product"]["full"] is True
     text = dot.read_text()
@@ -80,7 +102,14 @@ def test_model_error_is_a_diagnostic_with_exit_3(capsys: pytest.CaptureFixture[s
         ["check", str(EXAMPLES / "thermostat.ha"), "--property", "no_such_property"],
         ["frobnicate"],
     ],
-    ids=["missing-file", "unknown-param", "malformed-param", "bad-format", "unknown-property", "unknown-command"],
+    ids=[
+        "missing-file",
+        "unknown-param",
+        "malformed-param",
+        "bad-format",
+        "unknown-property",
+        "unknown-command",
+    ],
 )
 def test_bad_usage_exits_2(capsys: pytest.CaptureFixture[str], argv: list[str]) -> None:
     """Usage mistakes exit 2 with a message on stderr and nothing on stdout."""
@@ -96,16 +125,22 @@ def test_help_exits_0(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_check_box_transport_reports_the_ll_sink(capsys: pytest.CaptureFixture[str]) -> None:
     """``hybrid check`` on the box transport exits 10 and names LL; the expectation is shown, not applied."""
-    code, out, _ = run(capsys, "check", str(EXAMPLES / "box_transport.ha"), "--format", "json", "--property", "sinks")
+    code, out, _ = run(
+        capsys, "check", str(EXAMPLES / "box_transport.ha"), "--format", "json", "--property", "sinks"
+    )
     assert code == 10
     (result,) = json.loads(out)["results"]
-    assert result["status"] == "violated" and result["method"] == "mode-graph" and result["expect"] == "violated"
+    assert (
+        result["status"] == "violated" and result["method"] == "mode-graph" and result["expect"] == "violated"
+    )
     assert result["trace"]["kind"] == "mode-path"
     assert result["trace"]["steps"][-1]["mode"] == {"robot1": "L", "robot2": "L"}
 
 
 @pytest.mark.parametrize("fmt", ["junit", "github"])
-def test_a_model_error_is_reported_in_ci_formats(capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str) -> None:
+def test_a_model_error_is_reported_in_ci_formats(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, fmt: str
+) -> None:
     """With --format junit|github a model that does not load still gives a CI report at its position; exit 3."""
     import xml.etree.ElementTree as ET
 
@@ -122,33 +157,70 @@ def test_a_model_error_is_reported_in_ci_formats(capsys: pytest.CaptureFixture[s
 
 @pytest.mark.parametrize(
     ("model", "params"),
-    [("box_transport.ha", []), ("cooperative_manipulation.ha", ["--param", "N=6"]), ("search_transport.ha", [])],
+    [
+        ("box_transport.ha", []),
+        ("cooperative_manipulation.ha", ["--param", "N=6"]),
+        ("search_transport.ha", []),
+    ],
 )
 @pytest.mark.parametrize("symmetry", ["on", "off"])
-def test_compile_engines_agree(capsys: pytest.CaptureFixture[str], model: str, params: list[str], symmetry: str) -> None:
+def test_compile_engines_agree(
+    capsys: pytest.CaptureFixture[str], model: str, params: list[str], symmetry: str
+) -> None:
     """The explicit engine (with or without symmetry) reports the counts and sinks of the reference composition."""
     reports = []
     for engine in ("compose", "explicit"):
-        code, out, _ = run(capsys, "compile", str(EXAMPLES / model), *params, "--engine", engine,
-                           "--symmetry", symmetry, "--format", "json")
+        code, out, _ = run(
+            capsys,
+            "compile",
+            str(EXAMPLES / model),
+            *params,
+            "--engine",
+            engine,
+            "--symmetry",
+            symmetry,
+            "--format",
+            "json",
+        )
         assert code == 0
         product = json.loads(out)["product"]
-        reports.append((product["modes_total"], product["modes_reachable"], product["edges_reachable"],
-                        product["sink_count"], sorted(json.dumps(s["mode"], sort_keys=True) for s in product["sinks"])))
+        reports.append(
+            (
+                product["modes_total"],
+                product["modes_reachable"],
+                product["edges_reachable"],
+                product["sink_count"],
+                sorted(json.dumps(s["mode"], sort_keys=True) for s in product["sinks"]),
+            )
+        )
     assert reports[0] == reports[1]
 
 
 def test_compile_switches_to_the_explicit_engine_for_large_teams(capsys: pytest.CaptureFixture[str]) -> None:
     """M3 with N = 16: 4^16 product modes, 2^17 reachable, N 2^N + 2 edges, found by the explicit engine."""
-    code, out, _ = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", "N=16", "--format", "json")
+    code, out, _ = run(
+        capsys,
+        "compile",
+        str(EXAMPLES / "cooperative_manipulation.ha"),
+        "--param",
+        "N=16",
+        "--format",
+        "json",
+    )
     assert code == 0
     product = json.loads(out)["product"]
     assert product["engine"].startswith("explicit")
-    assert (product["modes_total"], product["modes_reachable"], product["edges_reachable"]) == (4**16, 2**17, 16 * 2**16 + 2)
+    assert (product["modes_total"], product["modes_reachable"], product["edges_reachable"]) == (
+        4**16,
+        2**17,
+        16 * 2**16 + 2,
+    )
     assert product["sinks"] == [] and product["reachable"] is None
 
 
 def test_full_refuses_huge_products(capsys: pytest.CaptureFixture[str]) -> None:
     """``--full`` on 4^12 product modes is refused as bad usage instead of exhausting memory."""
-    code, out, err = run(capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", "N=12", "--full")
+    code, out, err = run(
+        capsys, "compile", str(EXAMPLES / "cooperative_manipulation.ha"), "--param", "N=12", "--full"
+    )
     assert code == 2 and "limit" in err

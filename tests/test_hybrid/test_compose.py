@@ -18,7 +18,9 @@ def _skeleton(a: Automaton) -> Skeleton:
     return a.alphabet, [(e.source, e.label, e.target) for e in a.edges], a.initial
 
 
-def _compose_two(left: Skeleton, right: Skeleton, right_modes: list[object], left_modes: list[object]) -> Skeleton:
+def _compose_two(
+    left: Skeleton, right: Skeleton, right_modes: list[object], left_modes: list[object]
+) -> Skeleton:
     """Thesis §4.5 for two components: shared labels together, the rest interleaved."""
     sigma_l, edges_l, init_l = left
     sigma_r, edges_r, init_r = right
@@ -40,7 +42,9 @@ def _flatten(mode: object) -> tuple[str, ...]:
     return (mode,)  # type: ignore[return-value]
 
 
-def _reference(network: Network) -> tuple[set[tuple[str, ...]], Counter[tuple[tuple[str, ...], str | None, tuple[str, ...]]]]:
+def _reference(
+    network: Network,
+) -> tuple[set[tuple[str, ...]], Counter[tuple[tuple[str, ...], str | None, tuple[str, ...]]]]:
     """Compose associatively, pair by pair, over all modes; then search from Init."""
     first = network.automata[0]
     acc = _skeleton(first)
@@ -61,9 +65,7 @@ def _reference(network: Network) -> tuple[set[tuple[str, ...]], Counter[tuple[tu
             if q2 not in seen:
                 seen.add(q2)
                 queue.append(q2)
-    reached = Counter(
-        (_flatten(q), label, _flatten(q2)) for q, label, q2 in edges if q in seen
-    )
+    reached = Counter((_flatten(q), label, _flatten(q2)) for q, label, q2 in edges if q in seen)
     return {_flatten(q) for q in seen}, reached
 
 
@@ -86,7 +88,7 @@ def test_sinks_are_reachable_modes_without_leaving_edges(network: Network) -> No
     assert {tuple(m for _, m in s.modes[0]) for s in report.sinks} == modes - leaving
     for sink in report.sinks:
         path = sink.path.steps
-        assert path[0].mode_map == dict(zip([a.name for a in network.automata], initial_mode(network)))
+        assert path[0].mode_map == dict(zip([a.name for a in network.automata], initial_mode(network), strict=False))
         assert path[-1].mode == sink.modes[0]
 
 
@@ -101,8 +103,15 @@ def test_full_product_has_every_mode(network: Network) -> None:
 def _box_skeleton() -> Network:
     def robot(name: str, mine: str, theirs: str) -> Automaton:
         edges = (
-            Edge("A", "A"), Edge("A", "W"), Edge("W", "W"), Edge("W", "T", label="BeginTransportation"),
-            Edge("T", "T"), Edge("T", "L"), Edge("T", "A", label=theirs), Edge("L", "L"), Edge("L", "A", label=mine),
+            Edge("A", "A"),
+            Edge("A", "W"),
+            Edge("W", "W"),
+            Edge("W", "T", label="BeginTransportation"),
+            Edge("T", "T"),
+            Edge("T", "L"),
+            Edge("T", "A", label=theirs),
+            Edge("L", "L"),
+            Edge("L", "A", label=mine),
         )
         return Automaton(name, (), tuple(Mode(m) for m in "AWTL"), edges, "A")
 
@@ -114,7 +123,14 @@ def test_box_transport_skeleton_has_the_thesis_eight_modes_and_sink_ll() -> None
     report = analyse_mode_graph(explore_modes(_box_skeleton()))
     assert report.modes_total == 16
     assert {"".join(m for _, m in named) for named in report.reachable_modes} == {
-        "AA", "AW", "WA", "WW", "TT", "TL", "LT", "LL"
+        "AA",
+        "AW",
+        "WA",
+        "WW",
+        "TT",
+        "TL",
+        "LT",
+        "LL",
     }
     assert [s.mode for s in report.sinks] == [{"robot1": "L", "robot2": "L"}]
     assert [s.label for s in report.sinks[0].path.steps].count("BeginTransportation") == 1
@@ -126,7 +142,10 @@ def test_unlabelled_edge_appears_once_per_mode_of_the_other_robot() -> None:
     moves = {
         ("".join(graph.modes[s]), "".join(graph.modes[t]))
         for s, t, j in graph.edges
-        if j.label is None and len(j.parts) == 1 and j.parts[0][0] == 0 and j.parts[0][1].source == "A"
+        if j.label is None
+        and len(j.parts) == 1
+        and j.parts[0][0] == 0
+        and j.parts[0][1].source == "A"
         and j.parts[0][1].target == "W"
     }
     assert moves == {("AA", "WA"), ("AW", "WW"), ("AT", "WT"), ("AL", "WL")}
@@ -136,7 +155,13 @@ def test_unlabelled_edge_appears_once_per_mode_of_the_other_robot() -> None:
 
 def test_terminal_component_is_reported_with_its_entry_path() -> None:
     """A reachable cycle that no edge leaves, short of the whole graph, is a terminal component."""
-    a = Automaton("a", (), (Mode("s"), Mode("p"), Mode("q")), (Edge("s", "p"), Edge("p", "q"), Edge("q", "p"), Edge("s", "s")), "s")
+    a = Automaton(
+        "a",
+        (),
+        (Mode("s"), Mode("p"), Mode("q")),
+        (Edge("s", "p"), Edge("p", "q"), Edge("q", "p"), Edge("s", "s")),
+        "s",
+    )
     report = analyse_mode_graph(explore_modes(Network((a,))))
     assert report.sinks == ()
     assert [sorted(m for named in c.modes for _, m in named) for c in report.terminal_sccs] == [["p", "q"]]

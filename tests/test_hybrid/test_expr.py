@@ -78,7 +78,9 @@ def test_pretty_uses_the_fewest_parentheses() -> None:
     assert pretty(Binary("-", Binary("-", x, y), Const(1))) == "x - y - 1"
     assert pretty(Binary("^", x, Binary("^", y, Const(2)))) == "x ^ y ^ 2"
     assert pretty(Unary("-", Binary("+", x, y))) == "-(x + y)"
-    assert pretty(BoolOp("or", (Compare("<", x, y), BoolOp("and", (TRUE, FALSE))))) == "x < y or true and false"
+    assert (
+        pretty(BoolOp("or", (Compare("<", x, y), BoolOp("and", (TRUE, FALSE))))) == "x < y or true and false"
+    )
     assert pretty(Unary("not", BoolOp("or", (TRUE, FALSE)))) == "not (true or false)"
     assert pretty(Ite(Compare(">", x, Const(0)), x, Unary("-", x))) == "if x > 0 then x else -x"
     assert pretty(Call("max", (x, y, Const(Fraction(1, 3))))) == "max(x, y, 1/3)"

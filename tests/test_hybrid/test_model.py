@@ -72,9 +72,20 @@ def test_flows_only_for_continuous_variables() -> None:
     [
         ({"kind": VarKind.INT}, "needs a range"),
         ({"kind": VarKind.INT, "lower": Fraction(3), "upper": Fraction(1)}, "empty range"),
-        ({"kind": VarKind.INT, "lower": Fraction(0), "upper": Fraction(3), "initial_low": Fraction(5),
-          "initial_high": Fraction(5)}, "starts outside"),
-        ({"kind": VarKind.REAL, "initial_low": Fraction(2), "initial_high": Fraction(1)}, "empty initial range"),
+        (
+            {
+                "kind": VarKind.INT,
+                "lower": Fraction(0),
+                "upper": Fraction(3),
+                "initial_low": Fraction(5),
+                "initial_high": Fraction(5),
+            },
+            "starts outside",
+        ),
+        (
+            {"kind": VarKind.REAL, "initial_low": Fraction(2), "initial_high": Fraction(1)},
+            "empty initial range",
+        ),
         ({"kind": VarKind.BOOL, "initial_low": Fraction(1), "initial_high": Fraction(1)}, "true or false"),
     ],
 )
@@ -95,16 +106,26 @@ def test_network_rejects_shared_variables_and_duplicate_instances() -> None:
     with pytest.raises(ModelError, match="two instances"):
         Network((_automaton(), _automaton()))
     with pytest.raises(ModelError, match="belongs to both"):
-        Network((_automaton("a"), _automaton("b", variables=(Variable("a.x", VarKind.REAL),), modes=(Mode("p"), Mode("q")))))
+        Network(
+            (
+                _automaton("a"),
+                _automaton("b", variables=(Variable("a.x", VarKind.REAL),), modes=(Mode("p"), Mode("q"))),
+            )
+        )
 
 
 def test_point_to_point_channel_has_one_receiver() -> None:
     """Two receiving instances on a point-to-point channel is an error that suggests broadcast."""
+
     def receiver(name: str) -> Automaton:
         return Automaton(
-            name, (Variable(f"{name}.b", VarKind.BOOL, False, False),), (Mode("p"),),
-            (Edge("p", "p", Available("c", name), (Receive("c", f"{name}.b"),)),), "p",
+            name,
+            (Variable(f"{name}.b", VarKind.BOOL, False, False),),
+            (Mode("p"),),
+            (Edge("p", "p", Available("c", name), (Receive("c", f"{name}.b"),)),),
+            "p",
         )
+
     with pytest.raises(ModelError, match="broadcast"):
         Network((receiver("r1"), receiver("r2")), (Channel("c"),))
     Network((receiver("r1"), receiver("r2")), (Channel("c", broadcast=True),))
@@ -120,7 +141,9 @@ def test_properties_name_existing_modes_and_variables() -> None:
 
 def test_with_delivery_changes_every_channel() -> None:
     """``with_delivery`` returns a new network whose channels all use the given delivery."""
-    net = Network((_automaton(),), (Channel("c"), Channel("d", delivery=Delivery.DELAYED, max_delay=Fraction(1))))
+    net = Network(
+        (_automaton(),), (Channel("c"), Channel("d", delivery=Delivery.DELAYED, max_delay=Fraction(1)))
+    )
     assert {c.delivery for c in net.with_delivery(Delivery.DELAYED).channels} == {Delivery.DELAYED}
     immediate = net.with_delivery(Delivery.IMMEDIATE)
     assert all(c.max_delay is None for c in immediate.channels)
