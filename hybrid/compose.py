@@ -114,10 +114,10 @@ def _joint_edges(index: _Index, mode: ProductMode) -> Iterator[tuple[JointEdge, 
         if not all(choices):
             continue
         for combination in itertools.product(*choices):
-            target = list(mode)
-            for i, e in zip(members, combination, strict=False):
-                target[i] = e.target
-            yield JointEdge(label, tuple(zip(members, combination, strict=False))), tuple(target)
+            moved = list(mode)
+            for i, e in zip(members, combination, strict=True):
+                moved[i] = e.target
+            yield JointEdge(label, tuple(zip(members, combination, strict=True))), tuple(moved)
 
 
 def joint_edges(network: Network, mode: ProductMode) -> Iterator[tuple[JointEdge, ProductMode]]:

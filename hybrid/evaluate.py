@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from fractions import Fraction
-from typing import Union
+from typing import Union, cast
 
 from hybrid.errors import AnalysisError
 from hybrid.expr import (
@@ -38,10 +38,10 @@ Value = Union[Fraction, float, bool]
 _COMPARE: dict[str, Callable[[Value, Value], bool]] = {
     "==": lambda a, b: a == b,
     "!=": lambda a, b: a != b,
-    "<": lambda a, b: a < b,  # type: ignore[operator]
-    "<=": lambda a, b: a <= b,  # type: ignore[operator]
-    ">": lambda a, b: a > b,  # type: ignore[operator]
-    ">=": lambda a, b: a >= b,  # type: ignore[operator]
+    "<": lambda a, b: a < b,
+    "<=": lambda a, b: a <= b,
+    ">": lambda a, b: a > b,
+    ">=": lambda a, b: a >= b,
 }
 
 _FLOAT_FUNCTIONS: dict[str, Callable[[float], float]] = {
@@ -58,8 +58,9 @@ def _power(base: Number, exponent: Number) -> Number:
     if isinstance(exponent, Fraction) and exponent.denominator == 1 and isinstance(base, Fraction):
         if base == 0 and exponent < 0:
             raise ZeroDivisionError("zero to a negative power")
-        return base ** int(exponent)
-    return float(base) ** float(exponent)
+        result: Number = base ** int(exponent)
+        return result
+    return math.pow(float(base), float(exponent))  # a ValueError, not a complex number, for (-8) ^ 0.5
 
 
 class _Evaluator(ExprWalker[Value]):
@@ -93,17 +94,17 @@ class _Evaluator(ExprWalker[Value]):
         b = self.walk(expr.right)
         op = expr.op
         if op == "+":
-            return a + b  # type: ignore[operator]
+            return a + b
         if op == "-":
-            return a - b  # type: ignore[operator]
+            return a - b
         if op == "*":
-            return a * b  # type: ignore[operator]
+            return a * b
         if op == "/":
             if b == 0:
                 raise AnalysisError(f"division by zero in '{pretty(expr)}'", expr.span)
-            return a / b  # type: ignore[operator]
+            return a / b
         try:
-            return _power(a, b)  # type: ignore[arg-type]
+            return _power(a, b)
         except (ZeroDivisionError, OverflowError, ValueError) as exc:
             raise AnalysisError(f"cannot evaluate '{pretty(expr)}': {exc}", expr.span) from None
 
@@ -121,11 +122,11 @@ class _Evaluator(ExprWalker[Value]):
     def walk_call(self, expr: Call) -> Value:
         args = [self.walk(a) for a in expr.args]
         if expr.func == "abs":
-            return abs(args[0])  # type: ignore[arg-type]
+            return cast(Value, abs(args[0]))
         if expr.func == "min":
-            return min(args)  # type: ignore[type-var]
+            return min(args)
         if expr.func == "max":
-            return max(args)  # type: ignore[type-var]
+            return max(args)
         try:
             return _FLOAT_FUNCTIONS[expr.func](float(args[0]))
         except (ValueError, OverflowError) as exc:

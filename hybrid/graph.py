@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-import networkx as nx
+import networkx as nx  # type: ignore[import-untyped]
 
 from hybrid.compose import ModeGraph
 
@@ -27,7 +27,8 @@ def to_networkx(graph: ModeGraph) -> nx.MultiDiGraph:
 
 def reachable(g: nx.MultiDiGraph, initial: int = 0) -> set[int]:
     """Return the nodes reachable from ``initial``, itself included."""
-    return nx.descendants(g, initial) | {initial}
+    found: set[int] = nx.descendants(g, initial)
+    return found | {initial}
 
 
 def sinks(g: nx.MultiDiGraph, nodes: Iterable[int]) -> list[int]:

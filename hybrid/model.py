@@ -102,7 +102,7 @@ class Variable:
             if self.lower > self.upper:
                 raise ModelError(f"int variable '{self.name}' has an empty range", self.span)
             for bound in (self.lower, self.upper, self.initial_low, self.initial_high):
-                if bound is not None and bound.denominator != 1:  # type: ignore[union-attr]
+                if bound is not None and bound.denominator != 1:
                     raise ModelError(f"int variable '{self.name}' has a non-integer bound", self.span)
             if self.initial_low is not None and (
                 self.initial_low < self.lower or self.initial_high > self.upper  # type: ignore[operator]
@@ -408,20 +408,20 @@ class Network:
         for a in self.automata:
             for read in sorted(_channels_read(a)):
                 readers.setdefault(read, []).append(a.name)
-        for c in self.channels:
-            receivers = readers.get(c.name, [])
-            if not c.broadcast and len(receivers) > 1:
+        for chan in self.channels:
+            receivers = readers.get(chan.name, [])
+            if not chan.broadcast and len(receivers) > 1:
                 raise ModelError(
-                    f"point-to-point channel '{c.name}' is received by {', '.join(receivers)}; "
+                    f"point-to-point channel '{chan.name}' is received by {', '.join(receivers)}; "
                     "declare it `broadcast channel` or give each receiver its own channel",
-                    c.span,
+                    chan.span,
                 )
         names = set(owner) | {"time"}
         for p in self.properties:
             if p.predicate is not None:
-                for v in free_vars(p.predicate):
-                    if v not in names:
-                        raise ModelError(f"property '{p.name}' reads unknown variable '{v}'", p.span)
+                for read in free_vars(p.predicate):
+                    if read not in names:
+                        raise ModelError(f"property '{p.name}' reads unknown variable '{read}'", p.span)
                 for inst, mode in (
                     (n.automaton, n.mode) for n in iter_nodes(p.predicate) if isinstance(n, InMode)
                 ):

@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import builtins
 import enum
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -162,7 +163,7 @@ class CheckResult:
     seconds: float | None = None
     details: tuple[tuple[str, Any], ...] = field(default=())
 
-    @property
+    @builtins.property  # the field ``property`` shadows the builtin in this class body
     def as_expected(self) -> bool:
         """Whether the verdict matches the model's ``expect`` (``holds`` when none is given)."""
         return self.status == (self.expect or Status.HOLDS)

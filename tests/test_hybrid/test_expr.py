@@ -111,3 +111,9 @@ def test_conjoin_and_disjoin_fold_constants() -> None:
     assert conjoin(conjoin(a, b), c) == BoolOp("and", (a, b, c))
     assert disjoin() == FALSE and conjoin() == TRUE
     assert disjoin(a, TRUE) == TRUE
+
+
+def test_negative_base_to_a_fractional_power_is_an_error_not_a_complex_number() -> None:
+    """Regression: ``(-8) ^ (1/3)`` gave a Python complex number; it is an AnalysisError."""
+    with pytest.raises(AnalysisError, match="cannot evaluate"):
+        evaluate(Binary("^", Const(-8), Const(Fraction(1, 3))))
