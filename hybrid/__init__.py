@@ -6,6 +6,7 @@ The model (``hybrid.model``) follows the thesis's ``H = <Q, V, E, f, Inv, Init>`
 
 from __future__ import annotations
 
+from hybrid.check import CheckOptions, check_network
 from hybrid.errors import (
     AnalysisError,
     DslError,
@@ -42,6 +43,7 @@ __all__ = [
     "Assign",
     "Automaton",
     "Channel",
+    "CheckOptions",
     "CheckResult",
     "Delivery",
     "DslError",
@@ -66,4 +68,5 @@ __all__ = [
     "VarKind",
     "Variable",
     "__version__",
+    "check_network",
 ]

@@ -376,10 +376,15 @@ class Network:
     properties: tuple[Property, ...] = ()
     parameters: tuple[tuple[str, Fraction | bool], ...] = ()
     source: str | None = None
+    # Look-up tables derived from ``automata`` (not part of the value).
+    _instances: dict[str, Automaton] = field(init=False, repr=False, compare=False, hash=False)
+    _owners: dict[str, Automaton] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         if not self.automata:
             raise ModelError("the system has no instance; add one in a `system { ... }` block")
+        object.__setattr__(self, "_instances", {a.name: a for a in self.automata})
+        object.__setattr__(self, "_owners", {v.name: a for a in self.automata for v in a.variables})
         seen: dict[str, str] = {}
         for a in self.automata:
             if a.name in seen:
@@ -429,10 +434,10 @@ class Network:
                         raise ModelError(f"property '{p.name}' names unknown mode '{inst}.{mode}'", p.span)
 
     def automaton(self, name: str) -> Automaton:
-        for a in self.automata:
-            if a.name == name:
-                return a
-        raise ModelError(f"there is no instance '{name}'")
+        try:
+            return self._instances[name]
+        except KeyError:
+            raise ModelError(f"there is no instance '{name}'") from None
 
     def channel(self, name: str) -> Channel:
         for c in self.channels:
@@ -445,16 +450,13 @@ class Network:
         return tuple(v for a in self.automata for v in a.variables)
 
     def variable(self, name: str) -> Variable:
-        for v in self.variables:
-            if v.name == name:
-                return v
-        raise ModelError(f"there is no variable '{name}'")
+        return self.owner(name).variable(name)
 
     def owner(self, variable: str) -> Automaton:
-        for a in self.automata:
-            if any(v.name == variable for v in a.variables):
-                return a
-        raise ModelError(f"there is no variable '{variable}'")
+        try:
+            return self._owners[variable]
+        except KeyError:
+            raise ModelError(f"there is no variable '{variable}'") from None
 
     @property
     def labels(self) -> frozenset[str]:
