@@ -1567,11 +1567,11 @@ def simulate(
         "zeno_window": window,
     }
     st = engine.initial_state(initial, values)
-    run.start(st)
     flow = _Flow(run)
     recent: list[float] = []
     stop_reason, reason = "until", None
     try:
+        run.start(st)
         while True:
             if st.t >= until:
                 break
@@ -1717,14 +1717,17 @@ def replay(
     failed: int | None = 0 if reason is not None else None
     start_values = {k: v for k, v in first.valuation if k in engine.kinds}
     st = engine.initial_state("midpoint", start_values)
-    run.start(st)
-    if failed is None:
-        for index, trace_step in enumerate(trace.steps[1:], start=1):
-            reason = _replay_step(engine, run, st, trace_step, tolerance)
-            if reason is not None:
-                failed = index
-                reason = f"step {index}: {reason}"
-                break
+    try:
+        run.start(st)
+        if failed is None:
+            for index, trace_step in enumerate(trace.steps[1:], start=1):
+                reason = _replay_step(engine, run, st, trace_step, tolerance)
+                if reason is not None:
+                    failed = index
+                    reason = f"step {index}: {reason}"
+                    break
+    except (ZeroDivisionError, ValueError, OverflowError) as exc:
+        raise AnalysisError(f"cannot evaluate the model at t = {st.t:.9g}: {exc}") from None
     trajectory = run.finish(
         st,
         stop_reason="until" if failed is None else "infeasible",
@@ -1949,6 +1952,12 @@ def _jump_from(
     for jump in combos:
         why: list[str] = []
         out = engine.try_jump(jump, sub, why)
+        if out is None and sub.crossed:
+            # the trace jumps at the instant the dwell ends: a guard that holds there is
+            # enabled even when an atom it reads (x <= 1) just crossed with the invariant
+            crossed, sub.crossed = sub.crossed, {}
+            out = engine.try_jump(jump, sub)
+            sub.crossed = crossed
         if out is None:
             values = ", ".join(
                 f"{n}={_fmt(v)}"

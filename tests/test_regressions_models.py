@@ -1,0 +1,75 @@
+"""Regressions found by writing classic benchmark models (Fischer, train-gate, gas burner...)."""
+
+from __future__ import annotations
+
+import lang
+from hybrid.bmc import check_property
+from hybrid.results import Status
+from hybrid.simulate import replay
+
+# Fischer's protocol (UPPAAL demo): a process in Req must write the lock within a,
+# the lock variable is its own automaton, synchronised by labels.
+FISCHER = """
+const a = 1
+const b = 1
+template P(pid: int) {
+  var x: clock = 0
+  initial mode Idle {}
+  mode Req { invariant x <= a }
+  mode Wait {}
+  mode CS {}
+  edge Idle -> Req do x := 0 sync isfree[pid]
+  edge Req -> Wait when x <= a do x := 0 sync set[pid]
+  edge Wait -> Req do x := 0 sync isfree[pid]
+  edge Wait -> CS when x > b sync is[pid]
+  edge CS -> Idle sync release[pid]
+}
+automaton Lock {
+  var id: int[0..2] = 0
+  initial mode M {}
+  edge M -> M when id == 0 sync isfree[1]
+  edge M -> M when id == 0 sync isfree[2]
+  edge M -> M do id := 1 sync set[1]
+  edge M -> M do id := 2 sync set[2]
+  edge M -> M when id == 1 sync is[1]
+  edge M -> M when id == 2 sync is[2]
+  edge M -> M do id := 0 sync release[1]
+  edge M -> M do id := 0 sync release[2]
+}
+system { p[i in 1..2] = P(i) }
+check mutex: unreachable p[1].CS and p[2].CS within 8
+"""
+
+# A guard that reads the same atom as the invariant, taken exactly at the boundary.
+BOUNDARY = """
+automaton A {
+  var x: clock = 0
+  initial mode M { invariant x <= 1 }
+  mode N {}
+  edge M -> N when x <= 1 and time >= 1
+}
+check at_one: reachable N within 1
+"""
+
+
+def _prop(network, name):
+    return next(p for p in network.properties if p.name == name)
+
+
+def test_fischer_mutex_depends_on_the_timing_constants():
+    """Mutual exclusion holds for a <= b and is violated for a > b (6 jumps)."""
+    ok = lang.parse(FISCHER)
+    assert check_property(ok, _prop(ok, "mutex")).status is Status.HOLDS
+    bad = lang.parse(FISCHER, params={"a": "2"})
+    result = check_property(bad, _prop(bad, "mutex"))
+    assert result.status is Status.VIOLATED
+    assert replay(bad, result.trace).feasible
+
+
+def test_replay_accepts_a_guard_at_the_invariant_boundary():
+    """A jump at x = 1 with guard x <= 1 and invariant x <= 1 replays (was: 'guard is false')."""
+    network = lang.parse(BOUNDARY)
+    result = check_property(network, _prop(network, "at_one"))
+    assert result.status is Status.HOLDS
+    replayed = replay(network, result.trace)
+    assert replayed.feasible, replayed.reason
