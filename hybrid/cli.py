@@ -92,7 +92,15 @@ def _emit(text: str, out: str | None) -> None:
     if out is None:
         click.echo(text)
     else:
-        Path(out).write_text(text + ("" if text.endswith("\n") else "\n"), encoding="utf-8")
+        _write(out, text + ("" if text.endswith("\n") else "\n"), "--out")
+
+
+def _write(path: str, text: str, option: str) -> None:
+    try:
+        Path(path).write_text(text, encoding="utf-8")
+    except OSError as error:
+        reason = error.strerror or str(error)
+        _fail(f"cannot write {option} {path}: {reason}; give a file in a writable directory", EXIT_USAGE)
 
 
 def _progress_printer(quiet: bool) -> Callable[[Any], None] | None:
@@ -185,7 +193,7 @@ def compile_command(
         if dot_out is not None:
             from hybrid.dot import network_dot
 
-            Path(dot_out).write_text(network_dot(network, graph, report), encoding="utf-8")
+            _write(dot_out, network_dot(network, graph, report), "--dot")
     if fmt == "json":
         data = report.to_json()
         data["source"] = file
@@ -371,7 +379,7 @@ def check_command(
             "parameters": _parameters(network),
             "traces": traces,
         }
-        Path(trace_out).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        _write(trace_out, json.dumps(doc, indent=2) + "\n", "--trace-out")
     if fmt == "json":
         doc = {
             "format_version": FORMAT_VERSION,
