@@ -112,7 +112,11 @@ def plot_trajectory(
     fig.suptitle(heading, fontsize="medium")
     fig.tight_layout()
     if path is not None:
-        fig.savefig(str(path), bbox_inches="tight")
+        try:
+            fig.savefig(str(path), bbox_inches="tight")
+        except (OSError, ValueError) as exc:
+            msg = f"cannot write the figure {path}: {exc}; give a .png, .svg or .pdf file in a writable directory"
+            raise AnalysisError(msg) from None
     return fig
 
 
