@@ -78,6 +78,10 @@ Value = Fraction | bool
 #: The largest number of bits an exactly folded power may have.
 MAX_POWER_BITS = 20000
 
+#: The most elements a channel array or an instance array may have (a typo such as
+#: ``N = 1e9`` must not exhaust memory while the names are generated).
+MAX_ARRAY = 100_000
+
 _KINDS = {"real": VarKind.REAL, "clock": VarKind.CLOCK, "bool": VarKind.BOOL, "int": VarKind.INT}
 _TYPE_OF_KIND = {VarKind.REAL: "real", VarKind.CLOCK: "real", VarKind.BOOL: "bool", VarKind.INT: "int"}
 _PROPERTY_KINDS = {k.value: k for k in PropertyKind}
@@ -372,6 +376,9 @@ class _Resolver:
         size = None
         if decl.size is not None:
             size = self.constant_int(decl.size, scope, f"the size of channel array '{decl.name}'", at_least=1)
+            if size > MAX_ARRAY:
+                msg = f"channel array '{decl.name}' has {size} channels, more than the {MAX_ARRAY} allowed"
+                raise DslTypeError(msg, decl.size.span, hint="check the size and the --param values")
         capacity = 1
         if decl.capacity is not None:
             capacity = self.constant_int(
@@ -469,6 +476,9 @@ class _Resolver:
         scope = _Scope(self.constant_names, "constant", context=f"the range of '{decl.name}'")
         low = self.constant_int(decl.low, scope, f"the first index of '{decl.name}'")
         high = self.constant_int(decl.high, scope, f"the last index of '{decl.name}'")
+        if high - low + 1 > MAX_ARRAY:
+            msg = f"instance array '{decl.name}' has {high - low + 1} instances, more than the {MAX_ARRAY} allowed"
+            raise DslTypeError(msg, decl.high.span, hint="check the range and the --param values")
         for i in range(low, high + 1):
             index: dict[str, _Binding] = {decl.index_var: _ValueBinding(Fraction(i), "instance index")}
             scope = _Scope(
