@@ -68,5 +68,6 @@ def test_exit_code(statuses: tuple[str, ...], code: int) -> None:
 def test_every_example_is_decided_as_its_model_expects() -> None:
     """Every shipped example's properties come out as the model expects (holds when it says nothing)."""
     for path in sorted(EXAMPLES.glob("*.ha")):
-        for result in check_network(lang.load(path), CheckOptions(timeout=60)):
+        # a resource limit, not wall time, bounds each Z3 call: the verdicts do not depend on load
+        for result in check_network(lang.load(path), CheckOptions(timeout=120, rlimit=10**7)):
             assert result.as_expected, f"{path.name}::{result.name}: {result.status.value} ({result.reason})"
