@@ -217,6 +217,7 @@ class _Settings:
     bound: int | None
     timeout: float | None
     github: bool
+    rlimit: int | None = None
 
 
 _SETTINGS = pytest.StashKey[_Settings]()
@@ -273,6 +274,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addini("ha_unknown", default="skip", help="undecided property: skip, xfail or fail")
     parser.addini("ha_bound", default="", help="bound for every property (as --ha-bound)")
     parser.addini("ha_timeout", default="", help="time-out in seconds per property (as --ha-timeout)")
+    parser.addini("ha_rlimit", default="", help="Z3 resource limit per query, deterministic (a header's --rlimit wins)")
     parser.addini("ha_github", type="bool", default=False, help="as --ha-github")
 
 
@@ -332,7 +334,10 @@ def pytest_configure(config: pytest.Config) -> None:
             float,
         ),
         github=bool(config.getoption("ha_github") or config.getini("ha_github")),
+        rlimit=_setting_number("ha_rlimit", config.getini("ha_rlimit"), int),
     )
+    if config.stash[_SETTINGS].rlimit == 0:
+        raise _usage("ha_rlimit expects a positive value, got '0'")
     config.stash[_FOUND] = []
 
 
@@ -470,7 +475,7 @@ class ModelFile(pytest.File):
             method=header.method or defaults.method,
             bound=bound,
             timeout=timeout,
-            rlimit=header.rlimit,
+            rlimit=header.rlimit if header.rlimit is not None else settings.rlimit,
             semantics=header.semantics or defaults.semantics,
             max_states=header.max_states,
             symmetry=header.symmetry or defaults.symmetry,

@@ -417,3 +417,20 @@ def _env() -> dict[str, str]:
     import os
 
     return {k: v for k, v in os.environ.items() if not k.startswith("GITHUB_")}
+
+
+def test_ha_rlimit_ini_bounds_z3_deterministically(pytester: pytest.Pytester) -> None:
+    """`ha_rlimit` reaches the analyses: a resource limit of 1 leaves a BMC property undecided (skipped)."""
+    pytester.makefile(
+        ".ha",
+        clock="automaton A {\n  var t: clock = 0\n  initial mode p { invariant t <= 1 }\n"
+        "  mode q {}\n  edge p -> q when t >= 1\n  edge q -> p do t := 0\n}\n"
+        "check late: reachable A.q within 2\n",
+    )
+    pytester.makeini("[pytest]\nha_rlimit = 1\n")
+    result = _run(pytester, "--ha", "-rs", "clock.ha::late")
+    result.assert_outcomes(skipped=1)
+    pytester.makeini("[pytest]\nha_rlimit = 100000000\n")
+    _run(pytester, "--ha", "clock.ha::late").assert_outcomes(passed=1)
+    pytester.makeini("[pytest]\nha_rlimit = lots\n")
+    assert "ha_rlimit expects an integer" in _run(pytester, "--ha", "clock.ha").stderr.str()
