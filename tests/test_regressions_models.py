@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 import lang
 from hybrid.bmc import check_property
 from hybrid.results import Status
@@ -73,3 +75,36 @@ def test_replay_accepts_a_guard_at_the_invariant_boundary():
     assert result.status is Status.HOLDS
     replayed = replay(network, result.trace)
     assert replayed.feasible, replayed.reason
+
+
+# One tank with a proportional outflow: the pump fills towards 2, the tank drains
+# towards 0; On lasts at most 2 ln 11 = 4.7958 (from x = 0.9 to the invariant 1.9).
+TANK = """
+automaton Tank {
+  var x: real = 1.5
+  var c: clock = 0
+  initial mode Off { flow x' = -0.5 * x  invariant x >= 0.9 }
+  mode On { flow x' = 1 - 0.5 * x  invariant x <= 1.9 }
+  edge Off -> On when x <= 1 do c := 0
+  edge On -> Off when x >= 1.8 do c := 0
+}
+check long_on: reachable On and c >= 4.79 within 3
+check wide: reachable On and c >= 4.7 within 3
+"""
+
+
+def test_affine_tank_long_dwell_is_found_with_a_wide_window():
+    """On for 4.7 needs entering On at x <= 0.91: found and replayed."""
+    network = lang.parse(TANK)
+    assert check_property(network, _prop(network, "wide")).status is Status.HOLDS
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="affine over-approximation: a run whose earlier dwell must end in a narrow window "
+    "(x in [0.9, 0.9032] on entering On) is not repaired by the greedy per-dwell replay: unknown",
+)
+def test_affine_tank_long_dwell_near_the_maximum_is_found():
+    """On for 4.79 of at most 4.7958 is reachable (Off to x = 0.9, then On to x = 1.9)."""
+    network = lang.parse(TANK)
+    assert check_property(network, _prop(network, "long_on")).status is Status.HOLDS

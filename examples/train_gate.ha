@@ -1,0 +1,68 @@
+// Railroad crossing: train, gate and controller (Alur and Dill 1994; Alur, Henzinger
+// and Ho 1996; the UPPAAL and HyTech "train-gate-controller"), with messages.
+//
+// The train sends `app` when it is near, is in the crossing more than 2 and at most 5
+// time units later, and sends `ex` when it leaves. The controller answers an
+// approach within 1 by telling the gate to lower, and an exit within 1 by telling it
+// to raise; the gate is down at most 1 after being told. The approach message is in
+// transit for up to `D` (delayed delivery with a bound); the other channels are
+// immediate. Shows clocks, message passing between three automata, bounded delayed
+// delivery, and a safety property that depends on the timing.
+//
+// By hand: the gate is down at most D + 1 + 1 after the train comes near, and the
+// train enters after more than 2, so the crossing is safe iff D <= 0 (with D = 0 the
+// gate is down at 2, before the train can enter). With the D = 0.5 below, `safe` is
+// violated after 5 jumps (the message takes 1/4, the controller 1, and the gate
+// is still lowering when the train enters at 2.125); with `--param D=0` it holds
+// within 8. With `--delivery delayed` every channel may be slow: a late `lower`
+// leaves the gate up too, and `no_deadlock` is violated (a message that arrives at a
+// receiver not ready for it stops time, the semantics of delayed delivery).
+
+const D = 0.5       // the approach message takes at most this long
+
+channel app: bool delayed <= D
+channel ex: bool
+channel lower: bool
+channel raise: bool
+
+automaton Train {
+  var x: clock = 0
+  initial mode Far {}
+  mode Near { invariant x <= 5 }
+  mode In { invariant x <= 5 }
+  edge Far -> Near do x := 0, send app(true)
+  edge Near -> In when x > 2
+  edge In -> Far do send ex(true)
+}
+
+automaton Controller {
+  var z: clock = 0
+  var m: bool = false
+  initial mode C0 {}
+  mode C1 { invariant z <= 1 }
+  mode C2 {}
+  mode C3 { invariant z <= 1 }
+  edge C0 -> C1 when available(app) do receive app(m), z := 0
+  edge C1 -> C2 do send lower(true)
+  edge C2 -> C3 when available(ex) do receive ex(m), z := 0
+  edge C3 -> C0 do send raise(true)
+}
+
+automaton Gate {
+  var y: clock = 0
+  var m: bool = false
+  initial mode Up {}
+  mode Lowering { invariant y <= 1 }
+  mode Down {}
+  mode Raising { invariant y <= 2 }
+  edge Up -> Lowering when available(lower) do receive lower(m), y := 0
+  edge Lowering -> Down
+  edge Down -> Raising when available(raise) do receive raise(m), y := 0
+  edge Raising -> Up when y >= 1
+}
+
+check safe: unreachable Train.In and not Gate.Down within 8 expect violated
+check passes: reachable Train.In within 6 expect holds
+check no_deadlock: deadlock-free within 8 expect holds
+// Unbounded: no sink, no deadlock within 10 jumps, k-induction does not close it.
+check deadlock-free expect unknown
