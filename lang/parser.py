@@ -136,7 +136,11 @@ def _check_depth(tree: Tree[Token], filename: str) -> None:
             meta = node.meta
             span = Span(filename, meta.line, meta.column) if not getattr(meta, "empty", True) else None
             msg = f"the expression is nested more than {MAX_NESTING} levels deep"
-            raise DslSyntaxError(msg, span, hint="split it, for example with intermediate constants")
+            hint = (
+                "each operator of a chain such as a + b + ... adds a level; split it with brackets,"
+                " as (a + b + ...) + (c + d + ...), or with intermediate constants"
+            )
+            raise DslSyntaxError(msg, span, hint=hint)
         for child in node.children:
             if isinstance(child, Tree):
                 stack.append((child, depth + 1))
