@@ -108,3 +108,30 @@ def test_affine_tank_long_dwell_near_the_maximum_is_found():
     """On for 4.79 of at most 4.7958 is reachable (Off to x = 0.9, then On to x = 1.9)."""
     network = lang.parse(TANK)
     assert check_property(network, _prop(network, "long_on")).status is Status.HOLDS
+
+
+# Two tanks (Kurzhanski-Varaiya, an ARCH-COMP style benchmark): x2' = x1 reads a variable
+# that changes in the mode, so runs are confirmed only by the simulator's replay.
+TWO_TANKS = """
+automaton TT {
+  var x1: real in [1.5, 2.5]
+  var x2: real = 1
+  initial mode OffOff { flow x1' = -x1 - 2, x2' = x1  invariant x1 >= -1 }
+  mode OffOn { flow x1' = -x1 - 2, x2' = x1 - x2 - 5  invariant x2 >= 0 }
+  edge OffOff -> OffOn when x2 >= 1
+  edge OffOn -> OffOff when x2 <= 0
+}
+check switch: reachable OffOn within 2
+"""
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="coupled flows: the simulator's replay checks only the solver's dwells (here one "
+    "with x1 off its closed form by 3e-3); it never tries dwell 0, and the blocked jump "
+    "sequence excludes the real run: unknown",
+)
+def test_two_tanks_switch_at_time_zero_is_found():
+    """OffOn is reachable by the jump at t = 0 (x2 = 1 satisfies x2 >= 1 at once)."""
+    network = lang.parse(TWO_TANKS)
+    assert check_property(network, _prop(network, "switch")).status is Status.HOLDS
