@@ -59,6 +59,9 @@ automaton Gate {
   edge Lowering -> Down
   edge Down -> Raising when available(raise) do receive raise(m), y := 0
   edge Raising -> Up when y >= 1
+  // the next train may come before the gate is up: it goes down again (without this
+  // edge the `lower` message would wait for ever: a deadlock after 13 jumps)
+  edge Raising -> Lowering when available(lower) do receive lower(m), y := 0
 }
 
 check safe: unreachable Train.In and not Gate.Down within 8 expect violated
