@@ -9,6 +9,7 @@ a bug of ours (exit 1). Exit codes: 0 every property holds, 10 one is violated,
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -46,6 +47,16 @@ class _Exit(Exception):
 def _fail(message: str, code: int) -> NoReturn:
     click.echo(f"error: {message}", err=True)
     raise _Exit(code)
+
+
+class _Finite(click.FloatRange):
+    """A float range that also refuses nan and infinity (they pass the range's comparisons)."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return number
 
 
 def _parse_params(values: Sequence[str]) -> dict[str, str]:
@@ -299,7 +310,7 @@ def _render_compile(file: str, report: Any) -> str:
     help="auto: bmc for bounded properties, explicit otherwise.",
 )
 @click.option("--bound", type=click.IntRange(min=0), help="Jumps to explore (overrides `within K`).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), help="Seconds per property.")
+@click.option("--timeout", type=_Finite(min=0, min_open=True), help="Seconds per property.")
 @click.option("--rlimit", type=click.IntRange(min=1), help="Z3 resource limit per query (deterministic).")
 @click.option(
     "--delivery", type=click.Choice([d.value for d in Delivery]), help="Override every channel's delivery."
@@ -421,7 +432,7 @@ def _parameters(network: Network) -> dict[str, Any]:
 )
 @click.option(
     "--seed",
-    type=int,
+    type=click.IntRange(min=0),
     help="Seed of every random choice (ranged initial values, --choice/--rect random, delays).",
 )
 @click.option(
@@ -438,16 +449,16 @@ def _parameters(network: Network) -> dict[str, Any]:
     show_default=True,
     help="The scipy ODE solver.",
 )
-@click.option("--rtol", type=click.FloatRange(min=0, min_open=True), default=1e-10, show_default=True)
-@click.option("--atol", type=click.FloatRange(min=0, min_open=True), default=1e-12, show_default=True)
+@click.option("--rtol", type=_Finite(min=0, min_open=True), default=1e-10, show_default=True)
+@click.option("--atol", type=_Finite(min=0, min_open=True), default=1e-12, show_default=True)
 @click.option(
     "--dt",
-    type=click.FloatRange(min=0, min_open=True),
+    type=_Finite(min=0, min_open=True),
     help="Sample on this grid (default: every solver step).",
 )
 @click.option(
     "--max-step",
-    type=click.FloatRange(min=0, min_open=True),
+    type=_Finite(min=0, min_open=True),
     help="Longest solver step (default: until/1000).",
 )
 @click.option("--max-jumps", type=click.IntRange(min=1), default=100_000, show_default=True)
@@ -484,7 +495,7 @@ def _parameters(network: Network) -> dict[str, Any]:
     "--delivery", type=click.Choice(["immediate", "delayed"]), help="Override every channel's delivery."
 )
 @click.option(
-    "--delay", type=click.FloatRange(min=0), help="Transit time on delayed channels (default: seeded random)."
+    "--delay", type=_Finite(min=0), help="Transit time on delayed channels (default: seeded random)."
 )
 @click.option(
     "--format", "fmt", type=click.Choice(["text", "json", "csv"]), default="text", show_default=True
@@ -614,7 +625,8 @@ def _read_trace(path: str, name: str | None) -> Any:
     if isinstance(doc, dict) and "steps" in doc:
         candidates.append(("", doc))
     elif isinstance(doc, dict):
-        for entry in doc.get("traces", []) + doc.get("results", []):
+        entries = [doc.get(key) for key in ("traces", "results")]
+        for entry in [e for group in entries if isinstance(group, list) for e in group]:
             if isinstance(entry, dict) and isinstance(entry.get("trace"), dict):
                 candidates.append((str(entry.get("name", "")), entry["trace"]))
     if name is not None:
@@ -626,7 +638,7 @@ def _read_trace(path: str, name: str | None) -> Any:
         )
     try:
         return Trace.from_json(candidates[0][1])
-    except (KeyError, TypeError, ValueError) as error:
+    except (KeyError, TypeError, ValueError, AttributeError) as error:
         _fail(f"{path}: the trace is malformed ({error})", EXIT_USAGE)
 
 
