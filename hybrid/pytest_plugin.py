@@ -21,6 +21,7 @@ and the analyses are imported when a model is collected or a helper is called.
 from __future__ import annotations
 
 import fnmatch
+import math
 import re
 import shlex
 from collections.abc import Callable, Iterator, Sequence
@@ -115,7 +116,8 @@ def _number(option: str, value: str, kind: str, line: int) -> int | float:
         msg = f"{option} expects {'an integer' if kind == 'int' else 'a number'}, got {value!r}"
         raise HeaderError(msg, line) from None
     if (
-        number < 0
+        not math.isfinite(number)
+        or number < 0
         or (kind == "float" and number == 0)
         or (option in ("--rlimit", "--max-states") and number < 1)
     ):
@@ -289,8 +291,8 @@ def _setting_number(name: str, value: object, kind: type) -> Any:
         number = kind(str(value))
     except ValueError:
         raise _usage(f"{name} expects {'an integer' if kind is int else 'a number'}, got {value!r}") from None
-    if number < 0 or (kind is float and number == 0):
-        raise _usage(f"{name} expects a positive value, got {value!r}")
+    if not math.isfinite(number) or number < 0 or (kind is float and number == 0):
+        raise _usage(f"{name} expects a positive, finite value, got {value!r}")
     return number
 
 
