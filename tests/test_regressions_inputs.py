@@ -85,3 +85,102 @@ def test_bad_plot_path_is_bad_usage(capsys: pytest.CaptureFixture[str], tmp_path
     assert code == 2
     assert "internal error" not in err
     assert target in err
+
+
+@pytest.mark.parametrize(
+    ("text", "params", "where"),
+    [
+        ("channel c[1000000000]: bool\nautomaton A { initial mode M {} }\n", [], ":1:11:"),
+        (
+            "const N = 4\ntemplate R(i: int) { initial mode M {} }\nsystem { r[i in 1..N] = R(i) }\n",
+            ["--param", "N=1e9"],
+            ":3:20:",
+        ),
+    ],
+)
+def test_a_huge_array_is_refused_before_memory_runs_out(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, text: str, params: list[str], where: str
+) -> None:
+    """`channel c[10^9]` or `--param N=1e9` on an instance array is a model error, at once."""
+    code, _, err = run(capsys, "check", write(tmp_path, text), *params)
+    assert code == 3
+    assert "1000000000" in err and "more than the 100000 allowed" in err
+    assert where in err
+
+
+def test_a_long_flat_sum_says_that_each_operator_is_a_level() -> None:
+    """A flat 150-term sum is too deep; the hint explains why and bracketing in halves works."""
+    import lang
+    from hybrid.errors import DslSyntaxError
+
+    def model(rate: str) -> str:
+        return f"automaton A {{ var a: real = 1 initial mode M {{ flow a' = {rate} }} }}"
+
+    with pytest.raises(DslSyntaxError) as error:
+        lang.parse(model(" + ".join(["a"] * 150)))
+    assert error.value.span is not None and error.value.span.line == 1
+    assert "brackets" in (error.value.hint or "")
+    half = " + ".join(["a"] * 75)
+    network = lang.parse(model(f"({half}) + ({half})"))
+    assert lang.parse(lang.dump(network)) == network
+
+
+@pytest.mark.parametrize(
+    "doc",
+    ['{"traces": 5}', '{"results": {}}', '{"steps": [{"mode": 3}]}'],
+)
+def test_a_malformed_replay_file_is_bad_usage(capsys: pytest.CaptureFixture[str], tmp_path: Path, doc: str) -> None:
+    """--replay of JSON of the wrong shape says so (exit 2) instead of an internal error."""
+    trace = tmp_path / "trace.json"
+    trace.write_text(doc, encoding="utf-8")
+    code, _, err = run(capsys, "simulate", THERMOSTAT, "--replay", str(trace))
+    assert code == 2
+    assert "internal error" not in err
+    assert str(trace) in err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["check", THERMOSTAT, "--timeout", "nan"],
+        ["check", THERMOSTAT, "--timeout", "inf"],
+        ["simulate", THERMOSTAT, "--rtol", "nan"],
+        ["simulate", THERMOSTAT, "--atol", "nan"],
+        ["simulate", THERMOSTAT, "--dt", "inf"],
+        ["simulate", THERMOSTAT, "--delay", "nan"],
+        ["simulate", THERMOSTAT, "--seed", "-1"],
+    ],
+)
+def test_non_finite_numbers_and_negative_seeds_are_bad_usage(
+    capsys: pytest.CaptureFixture[str], argv: list[str]
+) -> None:
+    """nan and inf pass a float range's comparisons: they crashed (timeout, seed) or hung (rtol)."""
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert "internal error" not in err
+    assert argv[2] in err
+
+
+def test_a_non_finite_timeout_in_the_pytest_header_is_refused() -> None:
+    """`// pytest: --timeout nan` is a header error, not a crash inside the analysis."""
+    from hybrid.pytest_plugin import HeaderError, parse_header
+
+    with pytest.raises(HeaderError, match="--timeout expects a positive value"):
+        parse_header("// pytest: --timeout nan\nautomaton A { initial mode M {} }\n")
+
+
+def test_a_non_finite_ha_timeout_is_a_pytest_usage_error(tmp_path: Path) -> None:
+    """`pytest --ha-timeout inf` stops with pytest's usage code 4 and names the option."""
+    import subprocess
+    import sys
+
+    model = write(tmp_path, "automaton A { initial mode M {} }\n")
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "--ha", model, "--ha-timeout", "inf"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 4
+    assert "--ha-timeout expects a positive, finite value" in done.stdout + done.stderr
