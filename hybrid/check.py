@@ -109,21 +109,27 @@ def check_property(
     """Check one property with the analysis ``options`` selects; limits give ``unknown``."""
     options = options or CheckOptions()
     start = time.perf_counter()
-    text = describe_property(prop)
     method = (
         "bmc"
         if _uses_bmc(prop, options)
         else ("mode-graph" if options.method == "mode-graph" else "explicit")
     )
+    note = None
+    if method == "bmc":
+        # the bound actually explored is the one the result names
+        bound = options.bound if options.bound is not None else prop.within
+        prop = replace(prop, within=DEFAULT_BOUND if bound is None else bound)
+    elif method == "explicit" and options.method == "explicit" and not network.is_discrete:
+        note = "the network has continuous variables, so explicit exploration covers only its mode graph"
+    text = describe_property(prop)
     try:
         if method == "bmc":
             from hybrid import bmc
 
-            bound = options.bound if options.bound is not None else prop.within
             result = bmc.check_property(
                 network,
                 prop,
-                bound=DEFAULT_BOUND if bound is None else bound,
+                bound=prop.within,
                 timeout=options.timeout,
                 rlimit=options.rlimit,
                 semantics=options.semantics,
@@ -143,6 +149,8 @@ def check_property(
             )
         if result.status is Status.UNKNOWN and options.method == "auto" and result.method == "mode-graph":
             result = _settle_with_bmc(network, prop, options, result)
+        if note is not None:
+            result = replace(result, reason=f"{note}; {result.reason}" if result.reason else note)
     except AnalysisError as error:
         log.info("property %s: %s", prop.name, error)
         result = CheckResult(prop.name, text, Status.UNKNOWN, method, reason=str(error))

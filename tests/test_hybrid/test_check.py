@@ -71,3 +71,16 @@ def test_every_example_is_decided_as_its_model_expects() -> None:
         # a resource limit, not wall time, bounds each Z3 call: the verdicts do not depend on load
         for result in check_network(lang.load(path), CheckOptions(timeout=120, rlimit=10**7)):
             assert result.as_expected, f"{path.name}::{result.name}: {result.status.value} ({result.reason})"
+
+
+def test_a_bound_override_is_the_bound_the_result_names() -> None:
+    """Regression: with --bound 5, `reachable P within 1` was shown as `within 1` though 5 jumps were explored."""
+    network = lang.load(EXAMPLES / "thermostat.ha")
+    (result,) = check_network(network, CheckOptions(bound=5), names=["turns_on"])
+    assert result.bound == 5 and result.property.endswith("within 5")
+
+
+def test_explicit_on_a_continuous_network_says_it_covers_the_mode_graph() -> None:
+    """Regression: --method explicit on a model with clocks answered from the mode graph without saying so."""
+    (result,) = check_network(lang.parse(TIMED), CheckOptions(method="explicit"), names=["late"])
+    assert result.method == "mode-graph" and "covers only its mode graph" in (result.reason or "")
