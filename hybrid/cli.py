@@ -555,6 +555,7 @@ def simulate_command(
     try:
         if replay_file is not None:
             trace = _read_trace(replay_file, trace_name)
+            _check_trace_parameters(replay_file, network)
             result = simulate.replay(
                 network, trace, method=method, rtol=rtol, atol=atol, dt=dt, max_step=max_step
             )
@@ -611,6 +612,24 @@ def simulate_command(
         click.echo(render_error(error), err=True)
         raise _Exit(EXIT_USAGE) from None
     raise _Exit(code)
+
+
+def _check_trace_parameters(path: str, network: Network) -> None:
+    """Refuse a trace recorded with other constants than the model now has (it would just look infeasible)."""
+    try:
+        recorded = json.loads(Path(path).read_text(encoding="utf-8")).get("parameters")
+    except (OSError, ValueError, AttributeError):
+        return
+    if not isinstance(recorded, dict):
+        return
+    now = _parameters(network)
+    differ = [name for name, value in recorded.items() if name in now and now[name] != value]
+    if differ:
+        def shown(value: Any) -> str:
+            return str(value["exact"]) if isinstance(value, dict) and "exact" in value else json.dumps(value)
+
+        given = " ".join(f"--param {n}={shown(recorded[n])}" for n in differ)
+        _fail(f"{path} was recorded with other constants ({', '.join(differ)}); replay it with {given}", EXIT_USAGE)
 
 
 def _read_trace(path: str, name: str | None) -> Any:
