@@ -69,6 +69,19 @@ class CheckOptions:
     symmetry: str = "auto"
     order: str = "bfs"
 
+    def __post_init__(self) -> None:
+        choices = {
+            "method": ("auto", "explicit", "mode-graph", "bmc"),
+            "semantics": ("thesis", "standard"),
+            "symmetry": ("auto", "on", "off"),
+            "order": ("bfs", "dfs"),
+        }
+        for field, allowed in choices.items():
+            value = getattr(self, field)
+            if value not in allowed:
+                msg = f"unknown {field} {value!r} in CheckOptions; use one of {', '.join(allowed)}"
+                raise AnalysisError(msg)
+
 
 def describe_property(prop: Property) -> str:
     """Print a property as it is written after ``check NAME:``."""
@@ -210,7 +223,7 @@ def check_network(
     """
     props = properties_to_check(network)
     if names is not None:
-        wanted = list(names)
+        wanted = [names] if isinstance(names, str) else list(names)
         known = {p.name for p in props}
         missing = [n for n in wanted if n not in known]
         if missing:
