@@ -184,3 +184,54 @@ def test_a_non_finite_ha_timeout_is_a_pytest_usage_error(tmp_path: Path) -> None
     )
     assert done.returncode == 4
     assert "--ha-timeout expects a positive, finite value" in done.stdout + done.stderr
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="BMC declares one Z3 slot per unit of channel capacity at every step (hybrid/bmc.py _Queue), "
+    "although K jumps put at most K messages in a queue: within 3 jumps capacity 500 takes ~2 s against "
+    "~0.1 s for capacity 3, capacity 2000 ~9 s, capacity 10^6 exhausts memory (4 GB after 60 s)",
+)
+def test_bmc_time_does_not_grow_with_an_unused_channel_capacity() -> None:
+    """`channel c capacity 500` checked within 3 jumps should cost about as much as capacity 3."""
+    import time
+
+    import lang
+    from hybrid.check import CheckOptions, check_network
+
+    def seconds(capacity: int) -> float:
+        text = (
+            f"channel c: int capacity {capacity}\n"
+            "automaton A { var n: int[0..20000] = 0 initial mode M {}\n"
+            "  edge M -> M when n < 20000 do send c(n), n := n + 1 }\n"
+            "automaton B { var b: int[0..20000] = 0 initial mode M {} edge M -> M do receive c(b) }\n"
+            "check always B.b <= 5 within 3\n"
+        )
+        network = lang.parse(text, filename="capacity.ha")
+        start = time.perf_counter()
+        (result,) = check_network(network, CheckOptions(), ["always_5"])
+        assert result.status.value == "holds"
+        return time.perf_counter() - start
+
+    small = seconds(3)
+    assert seconds(500) < 2 * small + 0.2
+
+
+def test_check_network_takes_one_name_as_a_string() -> None:
+    """`names="deadlock_free"` selects that property (it was split into letters)."""
+    import lang
+    from hybrid.check import check_network
+
+    network = lang.parse("automaton A { initial mode M {} }")
+    (result,) = check_network(network, None, "deadlock_free")
+    assert result.name == "deadlock_free"
+
+
+@pytest.mark.parametrize("field", ["method", "semantics", "symmetry", "order"])
+def test_check_options_refuse_an_unknown_choice(field: str) -> None:
+    """`CheckOptions(method="nope")` silently ran the default analysis; now it names the field."""
+    from hybrid.check import CheckOptions
+    from hybrid.errors import AnalysisError
+
+    with pytest.raises(AnalysisError, match=f"unknown {field} 'nope'"):
+        CheckOptions(**{field: "nope"})
