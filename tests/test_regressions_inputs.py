@@ -53,7 +53,9 @@ def test_check_sqrt_of_a_negative_is_not_an_internal_error(
 
 
 @pytest.mark.parametrize("command", ["compile", "check", "simulate"])
-def test_unwritable_out_is_bad_usage(capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str) -> None:
+def test_unwritable_out_is_bad_usage(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str
+) -> None:
     """--out into a missing directory is a user mistake (exit 2) naming the path."""
     target = str(tmp_path / "missing" / "out.txt")
     code, _, err = run(capsys, command, THERMOSTAT, "--out", target)
@@ -129,7 +131,9 @@ def test_a_long_flat_sum_says_that_each_operator_is_a_level() -> None:
     "doc",
     ['{"traces": 5}', '{"results": {}}', '{"steps": [{"mode": 3}]}'],
 )
-def test_a_malformed_replay_file_is_bad_usage(capsys: pytest.CaptureFixture[str], tmp_path: Path, doc: str) -> None:
+def test_a_malformed_replay_file_is_bad_usage(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, doc: str
+) -> None:
     """--replay of JSON of the wrong shape says so (exit 2) instead of an internal error."""
     trace = tmp_path / "trace.json"
     trace.write_text(doc, encoding="utf-8")
