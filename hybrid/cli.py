@@ -625,11 +625,15 @@ def _check_trace_parameters(path: str, network: Network) -> None:
     now = _parameters(network)
     differ = [name for name, value in recorded.items() if name in now and now[name] != value]
     if differ:
+
         def shown(value: Any) -> str:
             return str(value["exact"]) if isinstance(value, dict) and "exact" in value else json.dumps(value)
 
         given = " ".join(f"--param {n}={shown(recorded[n])}" for n in differ)
-        _fail(f"{path} was recorded with other constants ({', '.join(differ)}); replay it with {given}", EXIT_USAGE)
+        _fail(
+            f"{path} was recorded with other constants ({', '.join(differ)}); replay it with {given}",
+            EXIT_USAGE,
+        )
 
 
 def _read_trace(path: str, name: str | None) -> Any:

@@ -276,7 +276,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addini("ha_unknown", default="skip", help="undecided property: skip, xfail or fail")
     parser.addini("ha_bound", default="", help="bound for every property (as --ha-bound)")
     parser.addini("ha_timeout", default="", help="time-out in seconds per property (as --ha-timeout)")
-    parser.addini("ha_rlimit", default="", help="Z3 resource limit per query, deterministic (a header's --rlimit wins)")
+    parser.addini(
+        "ha_rlimit", default="", help="Z3 resource limit per query, deterministic (a header's --rlimit wins)"
+    )
     parser.addini("ha_github", type="bool", default=False, help="as --ha-github")
 
 

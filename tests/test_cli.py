@@ -226,11 +226,15 @@ def test_full_refuses_huge_products(capsys: pytest.CaptureFixture[str]) -> None:
     assert code == 2 and "limit" in err
 
 
-def test_replay_refuses_a_trace_recorded_with_other_constants(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+def test_replay_refuses_a_trace_recorded_with_other_constants(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     """Regression: a trace from `--param patience=0.4` replayed without it only said infeasible; now it says why (exit 2)."""
     model = str(EXAMPLES / "leader_exchange.ha")
     trace = tmp_path / "trace.json"
-    code, _, _ = run(capsys, "check", model, "--property", "prompt", "--param", "patience=0.4", "--trace-out", str(trace))
+    code, _, _ = run(
+        capsys, "check", model, "--property", "prompt", "--param", "patience=0.4", "--trace-out", str(trace)
+    )
     assert code == 10
     code, out, err = run(capsys, "simulate", model, "--replay", str(trace))
     assert code == 2 and "--param patience=2/5" in err
