@@ -30,7 +30,7 @@ from hybrid.expr import (
     pretty,
 )
 
-__all__ = ["Number", "Value", "evaluate", "is_constant"]
+__all__ = ["Number", "Value", "compare", "evaluate", "is_constant"]
 
 Number = Union[Fraction, float]
 Value = Union[Fraction, float, bool]
@@ -52,6 +52,11 @@ _FLOAT_FUNCTIONS: dict[str, Callable[[float], float]] = {
     "cos": math.cos,
     "tan": math.tan,
 }
+
+
+def compare(op: str, left: Value, right: Value) -> bool:
+    """Apply comparison ``op`` (``== != < <= > >=``) to two values."""
+    return _COMPARE[op](left, right)
 
 
 def _power(base: Number, exponent: Number) -> Number:

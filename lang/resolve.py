@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from hybrid.errors import DslNameError, DslSyntaxError, DslTypeError, ModelError, ParameterError
+from hybrid.evaluate import compare
 from hybrid.expr import (
     FUNCTIONS,
     TRUE,
@@ -1011,7 +1012,7 @@ class _Resolver:
                 self.want(lt, "number", e.left, f"the left side of '{e.op}'")
                 self.want(rt, "number", e.right, f"the right side of '{e.op}'")
             if isinstance(left, Const) and isinstance(right, Const):
-                return Const(_compare(e.op, left.value, right.value), span), "bool"
+                return Const(compare(e.op, left.value, right.value), span), "bool"
             return Compare(e.op, left, right, span), "bool"
         if isinstance(e, s.BoolOp):
             operands = []
@@ -1324,19 +1325,6 @@ def _fits(want: str, got: str) -> bool:
     """Whether a value of type ``got`` can go where ``want`` is expected (int fits real)."""
     return want == got or (want == "real" and got == "int")
 
-
-def _compare(op: str, a: Value, b: Value) -> bool:
-    if op == "==":
-        return a == b
-    if op == "!=":
-        return a != b
-    if op == "<":
-        return a < b
-    if op == "<=":
-        return a <= b
-    if op == ">":
-        return a > b
-    return a >= b
 
 
 def _available_nodes(expr: Expr) -> list[Available]:
