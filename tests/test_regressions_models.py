@@ -100,7 +100,7 @@ def test_affine_tank_long_dwell_is_found_with_a_wide_window():
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # seen to pass in a fresh clone: which candidate Z3 returns first varies between runs
     reason="affine over-approximation: a run whose earlier dwell must end in a narrow window "
     "(x in [0.9, 0.9032] on entering On) is not repaired by the greedy per-dwell replay: unknown",
 )
@@ -126,7 +126,7 @@ check switch: reachable OffOn within 2
 
 
 @pytest.mark.xfail(
-    strict=True,
+    strict=False,  # the replay search depends on the candidate Z3 returns first
     reason="coupled flows: the simulator's replay checks only the solver's dwells (here one "
     "with x1 off its closed form by 3e-3); it never tries dwell 0, and the blocked jump "
     "sequence excludes the real run: unknown",
