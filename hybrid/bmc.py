@@ -2857,7 +2857,11 @@ def _confirm(
         return _simulated(u, cand, target, where, str(exc))
     except _Reject as exc:
         if u.info.exact and exc.definite:
-            log.warning("an exact candidate failed its replay (%s); please report this", exc)
+            if "division by zero" in str(exc):
+                # Z3 gives x/0 an arbitrary value; our semantics makes it undefined
+                log.info("a candidate divides by zero (%s); not a run", exc)
+            else:
+                log.warning("an exact candidate failed its replay (%s); please report this", exc)
         return _Outcome(None, f"candidate run not confirmed ({exc})")
     how = "exact replay" if u.info.exact else "replay with interval arithmetic over closed forms"
     return _Outcome(replay.trace(), None, how)
