@@ -257,6 +257,11 @@ class _Resolver:
             span = items[0].span if items else None
             if self.templates:
                 span = next(iter(self.templates.values())).name_span
+            instances = [item for item in items if isinstance(item, s.Instance)]
+            if instances:
+                # every instance declaration was an empty array, as robot[i in 1..0]
+                msg = "the system has no instance: every instance array here is empty"
+                raise DslNameError(msg, instances[0].span, hint="check the range's bounds (and --param values)")
             msg = "the system has no instance"
             hint = "declare an `automaton Name { ... }`, or instantiate a template in `system { r = T() }`"
             if self.templates:

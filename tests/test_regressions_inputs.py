@@ -239,3 +239,14 @@ def test_check_options_refuse_an_unknown_choice(field: str) -> None:
 
     with pytest.raises(AnalysisError, match=f"unknown {field} 'nope'"):
         CheckOptions(**{field: "nope"})
+
+
+def test_an_empty_instance_array_is_pointed_at() -> None:
+    """Regression: `robot[i in 1..0]` gave "no instance" at the template; the error now points at the empty array."""
+    import lang
+    from hybrid.errors import DslNameError
+
+    text = "template P(i: int) { initial mode a {} }\nsystem {\n  robot[i in 1..0] = P(i)\n}\n"
+    with pytest.raises(DslNameError, match="instance array here is empty") as caught:
+        lang.parse(text, "e.ha")
+    assert caught.value.span is not None and caught.value.span.line == 3
