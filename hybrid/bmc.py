@@ -2821,15 +2821,6 @@ def _jumps(n: int) -> str:
     return f"{n} jump" if n == 1 else f"{n} jumps"
 
 
-def _describe(prop: Property) -> str:
-    text = prop.kind.value
-    if prop.predicate is not None:
-        text += " " + pretty(prop.predicate)
-    if prop.within is not None:
-        text += f" within {prop.within}"
-    return text
-
-
 @dataclass
 class _Outcome:
     trace: Trace | None
@@ -2993,7 +2984,7 @@ def check_property(
     ) -> CheckResult:
         return CheckResult(
             name=prop.name,
-            property=_describe(prop),
+            property=prop.describe(),
             status=status,
             method="bmc",
             reason=reason,

@@ -17,7 +17,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from hybrid.errors import AnalysisError
-from hybrid.expr import pretty
 from hybrid.model import Network, Property, PropertyKind
 from hybrid.results import CheckResult, Status
 
@@ -85,12 +84,7 @@ class CheckOptions:
 
 def describe_property(prop: Property) -> str:
     """Print a property as it is written after ``check NAME:``."""
-    text = prop.kind.value
-    if prop.predicate is not None:
-        text += " " + pretty(prop.predicate)
-    if prop.within is not None:
-        text += f" within {prop.within}"
-    return text
+    return prop.describe()
 
 
 def properties_to_check(network: Network) -> tuple[Property, ...]:

@@ -2532,15 +2532,6 @@ def _graph(view: View, search: Search) -> ExplicitGraph:
 # --------------------------------------------------------------------------------------
 
 
-def _describe(prop: Property) -> str:
-    text = prop.kind.value
-    if prop.predicate is not None:
-        text += " " + pretty(prop.predicate)
-    if prop.within is not None:
-        text += f" within {prop.within}"
-    return text
-
-
 def _limit_reason(search: Search, max_states: int | None, timeout: float | None) -> str:
     if search.reason == "max-states":
         if max_states is None:
@@ -2632,7 +2623,7 @@ def check_property(
     Traces name concrete robots even when the run was symmetry-reduced.
     """
     started = time.perf_counter()
-    text = _describe(prop)
+    text = prop.describe()
     if order == "dfs" and prop.within is not None:
         log.info("property %s has a bound; exploring breadth-first so that depths are exact", prop.name)
         order = "bfs"

@@ -17,7 +17,7 @@ from fractions import Fraction
 from typing import Union
 
 from hybrid.errors import ModelError
-from hybrid.expr import TRUE, Available, Expr, InMode, free_vars, iter_nodes
+from hybrid.expr import TRUE, Available, Expr, InMode, free_vars, iter_nodes, pretty
 from hybrid.results import Status
 from hybrid.source import Span
 
@@ -365,6 +365,15 @@ class Property:
             raise ModelError(f"property '{self.name}': only deadlock-free has no predicate", self.span)
         if self.within is not None and self.within < 0:
             raise ModelError(f"property '{self.name}': the bound must be non-negative", self.span)
+
+    def describe(self) -> str:
+        """Print the property as it is written after ``check NAME:``."""
+        text = self.kind.value
+        if self.predicate is not None:
+            text += " " + pretty(self.predicate)
+        if self.within is not None:
+            text += f" within {self.within}"
+        return text
 
 
 @dataclass(frozen=True, slots=True)
